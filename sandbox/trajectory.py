@@ -1,0 +1,137 @@
+"""The record of a run: one row per control tick, saved to and loaded from ``.npz``.
+
+Row k holds the state at time ``t[k]`` and the command issued then (applied during
+[t[k], t[k+1])). Row 0 is the state after ``reset``; its command is zero.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .geometry import Pose
+
+# name → (trailing shape, dtype); the row count comes first.
+COLUMNS: dict[str, tuple[tuple[int, ...], Any]] = {
+    "t": ((), np.float64),  # [s]
+    "pose": ((3,), np.float64),  # true pose x [m], y [m], θ [rad]
+    "requested": ((2,), np.float64),  # wheel speeds the controller asked for, left/right [rad/s]
+    "applied": ((2,), np.float64),  # wheel speeds the motors reached by the end of the tick [rad/s]
+    "saturated": ((2,), np.bool_),  # the request was beyond the motor's speed limit
+    "encoders": ((2,), np.int64),  # encoder readings, left/right [ticks]
+    "slip": ((2,), np.bool_),  # the wheel slid over the floor during the tick
+    "bumped": ((), np.bool_),  # the chassis touched something during the tick
+    "target": ((3,), np.float64),  # the pose the controller drove to (NaN when not known)
+    "estimate": ((3,), np.float64),  # the controller's own pose estimate, e.g. odometry (NaN if none)
+}
+
+
+@dataclass
+class Trajectory:
+    """Arrays of equal length, one row per control tick, plus contacts, boxes and metadata.
+
+    ``contacts`` is M×3: time [s], obstacle index (−1 = arena wall), impulse [N·s].
+    ``boxes`` is N×B×3: the pose of each movable box per row.
+    """
+
+    t: np.ndarray
+    pose: np.ndarray
+    requested: np.ndarray
+    applied: np.ndarray
+    saturated: np.ndarray
+    encoders: np.ndarray
+    slip: np.ndarray
+    bumped: np.ndarray
+    target: np.ndarray
+    estimate: np.ndarray
+    contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+    meta: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def duration(self) -> float:
+        """Simulated time covered [s]."""
+        return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
+
+    @property
+    def final_pose(self) -> Pose:
+        x, y, theta = self.pose[-1]
+        return Pose(float(x), float(y), float(theta))
+
+    @property
+    def path_length(self) -> float:
+        """Distance driven [m] (sum of the chassis displacements between rows)."""
+        steps = np.diff(self.pose[:, :2], axis=0)
+        return float(np.hypot(steps[:, 0], steps[:, 1]).sum())
+
+    @property
+    def collision_count(self) -> int:
+        """Distinct contact episodes: rows where a bump starts."""
+        b = self.bumped.astype(np.int8)
+        return int(np.count_nonzero(np.diff(np.concatenate([[0], b])) == 1))
+
+    def saturation_time(self) -> float:
+        """Time [s] during which at least one wheel request was beyond its limit."""
+        if len(self.t) < 2:
+            return 0.0
+        dt = np.diff(self.t, append=self.t[-1])
+        return float(dt[self.saturated.any(axis=1)].sum())
+
+    def equals(self, other: "Trajectory") -> bool:
+        """Bit-for-bit equality of every array (metadata aside)."""
+        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name), equal_nan=_float(getattr(self, f.name)))
+                   for f in fields(self) if f.name != "meta")
+
+    def save(self, path: str | Path) -> Path:
+        """Write a compressed ``.npz`` with the metadata as JSON."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "meta"}
+        with open(path, "wb") as fh:
+            np.savez_compressed(fh, meta=np.array(json.dumps(self.meta)), **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Trajectory":
+        with np.load(Path(path), allow_pickle=False) as data:
+            kwargs = {f.name: data[f.name] for f in fields(cls) if f.name != "meta"}
+            meta = json.loads(str(data["meta"]))
+        return cls(meta=meta, **kwargs)
+
+    def _repr_png_(self) -> bytes | None:
+        """Jupyter shows a trajectory as its run summary figure."""
+        try:
+            from .render.summary import summary_png_bytes
+        except ImportError:
+            return None
+        return summary_png_bytes(self)
+
+
+def _float(a: np.ndarray) -> bool:
+    return np.issubdtype(a.dtype, np.floating)
+
+
+class TrajectoryRecorder:
+    """Collects rows cheaply (Python lists) and builds a :class:`Trajectory` at the end."""
+
+    def __init__(self, box_count: int = 0):
+        self.rows: dict[str, list] = {name: [] for name in COLUMNS}
+        self.contacts: list[tuple[float, int, float]] = []
+        self.boxes: list[list[tuple[float, float, float]]] = []
+        self.box_count = box_count
+
+    def build(self, meta: dict | None = None) -> Trajectory:
+        arrays = {}
+        for name, (shape, dtype) in COLUMNS.items():
+            values = self.rows[name]
+            arrays[name] = np.array(values, dtype=dtype).reshape((len(values),) + shape)
+        contacts = np.array(self.contacts, dtype=float).reshape(-1, 3)
+        boxes = np.array(self.boxes, dtype=float).reshape(len(self.boxes), self.box_count, 3)
+        return Trajectory(contacts=contacts, boxes=boxes, meta=dict(meta or {}), **arrays)

@@ -1,0 +1,445 @@
+"""World files → a validated :class:`World` (bounds, obstacles, start, goal, waypoints, settings).
+
+World files are TOML: it is in the standard library (``tomllib``), it takes comments, and it
+has no implicit typing (YAML reads ``no`` as false and ``1e3`` as a string). The format is
+documented in ``worlds/README.md``. Every error names the file, the field and what was expected.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .geometry import Pose, wrap_angle, circle_signed_distances, is_convex, polygon_area, polygon_signed_distances
+from .robots import Robot, get_robot
+
+WORLDS_DIR = Path(__file__).resolve().parent.parent / "worlds"
+DEFAULT_WORLD = "cluttered"
+
+OBSTACLE_KINDS = ("rect", "polygon", "circle", "wall", "box")
+
+
+class WorldError(ValueError):
+    """A world file that cannot be used. ``str()`` is one line: file, field, what was expected."""
+
+    def __init__(self, source: str, field_name: str, expected: str):
+        self.source, self.field, self.expected = source, field_name, expected
+        super().__init__(f"{source}: {field_name}: {expected}")
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """One obstacle. Polygonal kinds (rect, polygon, wall, box) carry counter-clockwise
+    ``vertices`` [m]; a circle carries ``center`` and ``radius`` [m]. Boxes are movable."""
+
+    kind: str
+    index: int
+    name: str
+    vertices: tuple[tuple[float, float], ...] = ()
+    center: tuple[float, float] = (0.0, 0.0)
+    radius: float = 0.0
+    angle: float = 0.0  # [rad], rect and box
+    size: tuple[float, float] = (0.0, 0.0)  # [m], rect and box
+    mass: float = 0.0  # [kg], boxes only
+    friction: float = 0.0  # box–floor friction coefficient μ, boxes only
+
+    @property
+    def movable(self) -> bool:
+        return self.kind == "box"
+
+    @property
+    def label(self) -> str:
+        return f"obstacles[{self.index}]" + (f" '{self.name}'" if self.name else "")
+
+    def signed_distance(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance [m] from N points (N×2): negative inside."""
+        if self.kind == "circle":
+            return circle_signed_distances(points, self.center, self.radius)
+        return polygon_signed_distances(points, np.asarray(self.vertices))
+
+    def extent(self) -> tuple[float, float, float, float]:
+        """Axis-aligned bounding box (xmin, ymin, xmax, ymax) [m]."""
+        if self.kind == "circle":
+            (cx, cy), r = self.center, self.radius
+            return cx - r, cy - r, cx + r, cy + r
+        v = np.asarray(self.vertices)
+        return float(v[:, 0].min()), float(v[:, 1].min()), float(v[:, 0].max()), float(v[:, 1].max())
+
+
+@dataclass(frozen=True)
+class WorldSettings:
+    """Per-world settings, with units."""
+
+    physics_hz: int = 200  # physics steps per second
+    control_hz: int = 20  # controller calls per second
+    time_limit: float = 60.0  # [s] for a run on this course
+    position_tolerance: float = 0.01  # [m] goal reached when within this distance...
+    heading_tolerance: float = 0.05  # [rad] ...and this heading error
+    encoder_noise: float = 0.0  # std of encoder noise [ticks per control period]
+    safety_margin: float = 0.01  # [m] extra clearance the planner keeps beyond the footprint
+
+
+@dataclass(frozen=True)
+class World:
+    """A validated obstacle course. Bounds are (xmin, ymin, xmax, ymax) [m]."""
+
+    name: str
+    description: str
+    bounds: tuple[float, float, float, float]
+    obstacles: tuple[Obstacle, ...]
+    start: Pose
+    goal: Pose
+    robot_name: str = "e-puck"
+    waypoints: tuple[Pose, ...] = ()
+    settings: WorldSettings = field(default_factory=WorldSettings)
+    source: str = "<memory>"
+
+    @property
+    def robot(self) -> Robot:
+        return get_robot(self.robot_name)
+
+    @property
+    def static_obstacles(self) -> tuple[Obstacle, ...]:
+        return tuple(o for o in self.obstacles if not o.movable)
+
+    @property
+    def size(self) -> tuple[float, float]:
+        xmin, ymin, xmax, ymax = self.bounds
+        return xmax - xmin, ymax - ymin
+
+    def clearance(self, points: np.ndarray, include_movable: bool = True) -> np.ndarray:
+        """Distance [m] from N points (N×2) to the nearest obstacle or arena wall; negative inside."""
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        xmin, ymin, xmax, ymax = self.bounds
+        best = np.minimum.reduce(
+            [points[:, 0] - xmin, xmax - points[:, 0], points[:, 1] - ymin, ymax - points[:, 1]]
+        )
+        for obstacle in self.obstacles:
+            if include_movable or not obstacle.movable:
+                best = np.minimum(best, obstacle.signed_distance(points))
+        return best
+
+    def nearest_obstacle(self, point: tuple[float, float]) -> tuple[str, float]:
+        """(label, signed distance [m]) of the obstacle or wall nearest a point."""
+        p = np.array([point], dtype=float)
+        xmin, ymin, xmax, ymax = self.bounds
+        best = ("the arena wall", float(min(p[0, 0] - xmin, xmax - p[0, 0], p[0, 1] - ymin, ymax - p[0, 1])))
+        for obstacle in self.obstacles:
+            d = float(obstacle.signed_distance(p)[0])
+            if d < best[1]:
+                best = (obstacle.label, d)
+        return best
+
+    def with_robot(self, robot_name: str) -> "World":
+        """The same course for another robot preset (validated again for its footprint)."""
+        world = replace(self, robot_name=get_robot(robot_name).name)
+        _check_poses(world, world.source)
+        return world
+
+    def summary(self) -> str:
+        """A few human-readable lines about this course."""
+        w, h = self.size
+        kinds: dict[str, int] = {}
+        for o in self.obstacles:
+            kinds[o.kind] = kinds.get(o.kind, 0) + 1
+        obstacle_text = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())) or "none"
+        s = self.settings
+        lines = [
+            f"{self.name}: {self.description}",
+            f"  file:       {self.source}",
+            f"  arena:      {w:.2f} m × {h:.2f} m, bounds {self.bounds}",
+            f"  robot:      {self.robot.describe()}",
+            f"  start:      {self.start}",
+            f"  goal:       {self.goal}",
+            f"  obstacles:  {len(self.obstacles)} ({obstacle_text})",
+            f"  waypoints:  {len(self.waypoints)}" + (" (fixed in the file)" if self.waypoints else " (planned)"),
+            f"  rates:      physics {s.physics_hz} Hz, control {s.control_hz} Hz; time limit {s.time_limit:g} s",
+            f"  tolerance:  {s.position_tolerance * 1000:g} mm, {s.heading_tolerance:g} rad",
+        ]
+        return "\n".join(lines)
+
+
+# --- loading -------------------------------------------------------------------------------------
+
+
+def list_worlds(directory: Path = WORLDS_DIR) -> list[Path]:
+    """The built-in world files, sorted by name."""
+    return sorted(directory.glob("*.toml"))
+
+
+def resolve_world_path(name_or_path: str | Path) -> Path:
+    """A built-in world's name ('maze') or a path to a ``.toml`` file."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        return path
+    candidate = WORLDS_DIR / f"{name_or_path}.toml"
+    if candidate.exists():
+        return candidate
+    names = ", ".join(p.stem for p in list_worlds())
+    raise WorldError(str(name_or_path), "world", f"expected a built-in world ({names}) or a .toml file")
+
+
+def load_world(name_or_path: str | Path) -> World:
+    """Read and validate a world file; raises :class:`WorldError` with a one-line message."""
+    path = resolve_world_path(name_or_path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise WorldError(source, "file", f"expected a readable file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise WorldError(source, "file", "expected UTF-8 text") from None
+    return parse_world(text, source=source, default_name=path.stem)
+
+
+def parse_world(text: str, source: str = "<string>", default_name: str = "world") -> World:
+    """Parse and validate the TOML text of a world file."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise WorldError(source, "TOML", f"expected valid TOML ({exc})") from None
+    return world_from_dict(data, source=source, default_name=default_name)
+
+
+_TOP_KEYS = {"name", "description", "robot", "bounds", "start", "goal", "waypoints", "obstacles", "settings"}
+_POSE_KEYS = {"x", "y", "heading_deg"}
+_OBSTACLE_KEYS = {
+    "rect": ({"type", "center", "size"}, {"name", "angle_deg"}),
+    "box": ({"type", "center", "size", "mass"}, {"name", "angle_deg", "friction"}),
+    "circle": ({"type", "center", "radius"}, {"name"}),
+    "polygon": ({"type", "points"}, {"name"}),
+    "wall": ({"type", "from", "to"}, {"name", "thickness"}),
+}
+_SETTINGS_TYPES = {
+    "physics_hz": int,
+    "control_hz": int,
+    "time_limit": float,
+    "position_tolerance": float,
+    "heading_tolerance": float,
+    "encoder_noise": float,
+    "safety_margin": float,
+}
+
+
+class _Reader:
+    """Typed access to a parsed TOML table that names the field in every error."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, field_name: str, expected: str) -> WorldError:
+        return WorldError(self.source, field_name, expected)
+
+    def keys(self, table: Any, where: str, required: set[str], optional: set[str]) -> dict:
+        if not isinstance(table, dict):
+            raise self.fail(where, f"expected a table, got {_show(table)}")
+        for key in table:
+            if key not in required | optional:
+                allowed = ", ".join(sorted(required | optional))
+                raise self.fail(f"{where}.{key}" if where else key, f"unknown key; expected one of {allowed}")
+        for key in sorted(required):
+            if key not in table:
+                raise self.fail(f"{where}.{key}" if where else key, "missing; this field is required")
+        return table
+
+    def number(self, value: Any, where: str, positive: bool = False, nonnegative: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(where, f"expected a number, got {_show(value)}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(where, f"expected a finite number, got {value}")
+        if positive and value <= 0:
+            raise self.fail(where, f"expected a positive number, got {value:g}")
+        if nonnegative and value < 0:
+            raise self.fail(where, f"expected a number ≥ 0, got {value:g}")
+        return value
+
+    def integer(self, value: Any, where: str) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(where, f"expected a whole number, got {_show(value)}")
+        if value <= 0:
+            raise self.fail(where, f"expected a positive whole number, got {value}")
+        return value
+
+    def string(self, value: Any, where: str) -> str:
+        if not isinstance(value, str):
+            raise self.fail(where, f"expected a string, got {_show(value)}")
+        return value
+
+    def point(self, value: Any, where: str) -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2:
+            raise self.fail(where, f"expected [x, y] in metres, got {_show(value)}")
+        return self.number(value[0], f"{where}[0]"), self.number(value[1], f"{where}[1]")
+
+    def pose(self, value: Any, where: str, heading_required: bool = True) -> Pose:
+        """{x, y, heading_deg} → Pose; a waypoint may leave its heading out (then θ is NaN)."""
+        required = {"x", "y", "heading_deg"} if heading_required else {"x", "y"}
+        table = self.keys(value, where, required, _POSE_KEYS - required)
+        x = self.number(table["x"], f"{where}.x")
+        y = self.number(table["y"], f"{where}.y")
+        if "heading_deg" not in table:
+            return Pose(x, y, math.nan)
+        heading = self.number(table["heading_deg"], f"{where}.heading_deg")
+        return Pose(x, y, wrap_angle(math.radians(heading)))
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def world_from_dict(data: dict, source: str = "<dict>", default_name: str = "world") -> World:
+    """Validate a parsed world table and build the :class:`World`."""
+    read = _Reader(source)
+    read.keys(data, "", {"bounds", "start", "goal"}, _TOP_KEYS)
+    name = read.string(data.get("name", default_name), "name")
+    description = read.string(data.get("description", ""), "description")
+    robot_name = read.string(data.get("robot", "e-puck"), "robot")
+    try:
+        robot_name = get_robot(robot_name).name
+    except KeyError as exc:
+        raise read.fail("robot", str(exc.args[0]).replace(f"unknown robot {robot_name!r}: ", "")) from None
+
+    bounds_value = data["bounds"]
+    if not isinstance(bounds_value, list) or len(bounds_value) != 4:
+        raise read.fail("bounds", f"expected [xmin, ymin, xmax, ymax] in metres, got {_show(bounds_value)}")
+    bounds = tuple(read.number(v, f"bounds[{i}]") for i, v in enumerate(bounds_value))
+    if bounds[2] <= bounds[0] or bounds[3] <= bounds[1]:
+        raise read.fail("bounds", f"expected xmax > xmin and ymax > ymin, got {list(bounds)}")
+
+    settings = _read_settings(read, data.get("settings", {}))
+    obstacles_value = data.get("obstacles", [])
+    if not isinstance(obstacles_value, list):
+        raise read.fail("obstacles", f"expected an array of tables ([[obstacles]]), got {_show(obstacles_value)}")
+    obstacles = tuple(_read_obstacle(read, o, i) for i, o in enumerate(obstacles_value))
+
+    start = read.pose(data["start"], "start")
+    goal = read.pose(data["goal"], "goal")
+    waypoints_value = data.get("waypoints", [])
+    if not isinstance(waypoints_value, list):
+        raise read.fail("waypoints", f"expected an array of {{x, y[, heading_deg]}} tables, got {_show(waypoints_value)}")
+    waypoints = tuple(read.pose(w, f"waypoints[{i}]", heading_required=False) for i, w in enumerate(waypoints_value))
+
+    world = World(
+        name=name,
+        description=description,
+        bounds=bounds,  # type: ignore[arg-type]
+        obstacles=obstacles,
+        start=start,
+        goal=goal,
+        robot_name=robot_name,
+        waypoints=waypoints,
+        settings=settings,
+        source=source,
+    )
+    for obstacle in obstacles:
+        xmin, ymin, xmax, ymax = obstacle.extent()
+        eps = 1e-9
+        if xmin < bounds[0] - eps or ymin < bounds[1] - eps or xmax > bounds[2] + eps or ymax > bounds[3] + eps:
+            raise read.fail(f"{obstacle.label}", f"expected inside the bounds {list(bounds)}, extends to "
+                            f"[{xmin:.3g}, {ymin:.3g}, {xmax:.3g}, {ymax:.3g}]")
+    _check_poses(world, source)
+    return world
+
+
+def _read_settings(read: _Reader, value: Any) -> WorldSettings:
+    table = read.keys(value, "settings", set(), set(_SETTINGS_TYPES))
+    values: dict[str, Any] = {}
+    for key, kind in _SETTINGS_TYPES.items():
+        if key in table:
+            where = f"settings.{key}"
+            if kind is int:
+                values[key] = read.integer(table[key], where)
+            elif key in ("encoder_noise", "safety_margin"):
+                values[key] = read.number(table[key], where, nonnegative=True)
+            else:
+                values[key] = read.number(table[key], where, positive=True)
+    settings = WorldSettings(**values)
+    if settings.physics_hz % settings.control_hz != 0:
+        raise read.fail("settings.control_hz", f"expected a divisor of physics_hz ({settings.physics_hz}), got {settings.control_hz}")
+    return settings
+
+
+def _read_obstacle(read: _Reader, value: Any, index: int) -> Obstacle:
+    where = f"obstacles[{index}]"
+    if not isinstance(value, dict):
+        raise read.fail(where, f"expected a table, got {_show(value)}")
+    kind = value.get("type")
+    if kind not in OBSTACLE_KINDS:
+        raise read.fail(f"{where}.type", f"expected one of {', '.join(OBSTACLE_KINDS)}, got {_show(kind)}")
+    required, optional = _OBSTACLE_KEYS[kind]
+    read.keys(value, where, required, optional)
+    name = read.string(value.get("name", ""), f"{where}.name")
+    common = dict(kind=kind, index=index, name=name)
+
+    if kind == "circle":
+        center = read.point(value["center"], f"{where}.center")
+        radius = read.number(value["radius"], f"{where}.radius", positive=True)
+        return Obstacle(center=center, radius=radius, **common)
+    if kind in ("rect", "box"):
+        center = read.point(value["center"], f"{where}.center")
+        size = read.point(value["size"], f"{where}.size")
+        if size[0] <= 0 or size[1] <= 0:
+            raise read.fail(f"{where}.size", f"expected [width, height] > 0 in metres, got {list(size)}")
+        angle = math.radians(read.number(value.get("angle_deg", 0.0), f"{where}.angle_deg"))
+        vertices = _rectangle(center, size, angle)
+        extra: dict[str, Any] = {}
+        if kind == "box":
+            extra["mass"] = read.number(value["mass"], f"{where}.mass", positive=True)
+            extra["friction"] = read.number(value.get("friction", 0.5), f"{where}.friction", nonnegative=True)
+        return Obstacle(vertices=vertices, center=center, angle=angle, size=size, **common, **extra)
+    if kind == "wall":
+        a = read.point(value["from"], f"{where}.from")
+        b = read.point(value["to"], f"{where}.to")
+        thickness = read.number(value.get("thickness", 0.01), f"{where}.thickness", positive=True)
+        length = math.dist(a, b)
+        if length <= 0:
+            raise read.fail(f"{where}.to", "expected a point different from 'from'")
+        center = ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
+        angle = math.atan2(b[1] - a[1], b[0] - a[0])
+        return Obstacle(vertices=_rectangle(center, (length, thickness), angle), center=center,
+                        angle=angle, size=(length, thickness), **common)
+    # polygon
+    points_value = value["points"]
+    if not isinstance(points_value, list) or len(points_value) < 3:
+        raise read.fail(f"{where}.points", f"expected at least three [x, y] points, got {_show(points_value)}")
+    points = np.array([read.point(p, f"{where}.points[{i}]") for i, p in enumerate(points_value)])
+    area = polygon_area(points)
+    if abs(area) < 1e-10:
+        raise read.fail(f"{where}.points", "expected a polygon with a positive area")
+    if not is_convex(points):
+        raise read.fail(f"{where}.points", "expected a convex polygon; split a concave shape into several polygons")
+    if area < 0:
+        points = points[::-1]
+    center = tuple(points.mean(axis=0))
+    return Obstacle(vertices=tuple(map(tuple, points.tolist())), center=center, **common)  # type: ignore[arg-type]
+
+
+def _rectangle(center: tuple[float, float], size: tuple[float, float], angle: float) -> tuple[tuple[float, float], ...]:
+    """The four counter-clockwise corners [m] of a rotated rectangle."""
+    c, s = math.cos(angle), math.sin(angle)
+    hw, hh = size[0] / 2, size[1] / 2
+    corners = [(-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh)]
+    return tuple((center[0] + c * x - s * y, center[1] + s * x + c * y) for x, y in corners)
+
+
+def _check_poses(world: World, source: str) -> None:
+    """Start, goal and waypoints must lie in the bounds with the robot's footprint clear of obstacles."""
+    radius = world.robot.radius
+    xmin, ymin, xmax, ymax = world.bounds
+    named = [("start", world.start), ("goal", world.goal)] + [(f"waypoints[{i}]", w) for i, w in enumerate(world.waypoints)]
+    for label, pose in named:
+        if not (xmin <= pose.x <= xmax and ymin <= pose.y <= ymax):
+            raise WorldError(source, label, f"expected a position inside the bounds {list(world.bounds)}, got ({pose.x:g}, {pose.y:g})")
+        what, distance = world.nearest_obstacle((pose.x, pose.y))
+        if distance < radius:
+            raise WorldError(
+                source, label,
+                f"expected the robot's footprint (radius {radius * 1000:.0f} mm) clear of obstacles; "
+                f"at ({pose.x:g}, {pose.y:g}) it overlaps {what}",
+            )
