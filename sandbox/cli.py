@@ -1,0 +1,178 @@
+"""The ``sandbox`` command. Each sub-command is a small function; heavy modules load lazily.
+
+Bad input (a world file, a submission, an impossible plan) is answered with one line on stderr
+and exit status 2, never a traceback from our internals.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Callable, Sequence
+
+EXIT_BAD_INPUT = 2
+
+
+class UserError(Exception):
+    """An error in what the user gave us; its text is the one line we print."""
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    """Exception types that are the user's input, not our bug."""
+    from .world import WorldError
+
+    from .controllers.openloop import CommandListError
+
+    kinds: list[type[BaseException]] = [UserError, WorldError, CommandListError]
+    for module, name in (("sandbox.planning", "PlanningError"), ("sandbox.labs", "LabError"),
+                         ("sandbox.grading.errors", "GradingError")):
+        try:
+            kinds.append(getattr(__import__(module, fromlist=[name]), name))
+        except (ImportError, AttributeError):
+            pass
+    return tuple(kinds)
+
+
+# --- sub-commands --------------------------------------------------------------------------------
+
+
+def cmd_worlds(args: argparse.Namespace) -> int:
+    from .world import list_worlds, load_world
+
+    for path in list_worlds():
+        world = load_world(path)
+        print(f"{path.stem:<11} {world.description}")
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    from .world import load_world
+
+    world = load_world(args.world)
+    if args.robot:
+        world = world.with_robot(args.robot)
+    print(world.summary())
+    for obstacle in world.obstacles:
+        xmin, ymin, xmax, ymax = obstacle.extent()
+        extra = f", {obstacle.mass * 1000:.0f} g, μ = {obstacle.friction:g}" if obstacle.movable else ""
+        print(f"    {obstacle.label:<28} {obstacle.kind:<8} [{xmin:.2f}, {ymin:.2f}] – [{xmax:.2f}, {ymax:.2f}] m{extra}")
+    return 0
+
+
+def cmd_drive(args: argparse.Namespace) -> int:
+    """Open-loop driving: a fixed list of (left, right, seconds) wheel commands."""
+    from .controllers.openloop import parse_commands, run_open_loop
+    from .world import load_world
+
+    world = load_world(args.world)
+    if args.robot:
+        world = world.with_robot(args.robot)
+    commands = parse_commands(args.commands, world.robot)
+    trajectory = run_open_loop(world, commands, seed=args.seed, encoder_noise=args.encoder_noise)
+    print(_run_summary(world, trajectory))
+    if args.save:
+        print(f"trajectory saved to {trajectory.save(args.save)}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .controllers.openloop import DEMO_COMMANDS, parse_commands, run_open_loop
+    from .world import DEFAULT_WORLD, load_world
+
+    world = load_world(args.world or DEFAULT_WORLD)
+    if args.robot:
+        world = world.with_robot(args.robot)
+    print(f"sandbox demo: open-loop wheel commands on '{world.name}' ({world.robot.name})")
+    commands = parse_commands(DEMO_COMMANDS, world.robot)
+    trajectory = run_open_loop(world, commands, seed=args.seed)
+    print(_run_summary(world, trajectory))
+    return 0
+
+
+def _run_summary(world, trajectory) -> str:
+    from .kinematics import pose_errors
+
+    rho, alpha, eta = pose_errors(trajectory.final_pose, world.goal)
+    lines = [
+        f"{world.name}: {trajectory.duration:.2f} s simulated, {len(trajectory)} control ticks "
+        f"({trajectory.meta.get('control_hz')} Hz control, {trajectory.meta.get('physics_hz')} Hz physics)",
+        f"  final pose       {trajectory.final_pose}   goal {world.goal}",
+        f"  goal error       ρ = {rho * 1000:.1f} mm, α = {alpha:+.3f} rad, η = {eta:+.3f} rad",
+        f"  path driven      {trajectory.path_length:.3f} m",
+        f"  collisions       {trajectory.collision_count} ({len(trajectory.contacts)} contact records)",
+        f"  wheel saturation {trajectory.saturation_time():.2f} s with a request beyond the limit",
+        f"  wheel slip       {100 * trajectory.slip.any(axis=1).mean():.1f} % of ticks",
+    ]
+    outcome = trajectory.meta.get("outcome")
+    if outcome:
+        lines.insert(1, f"  outcome          {outcome}")
+    return "\n".join(lines)
+
+
+# --- parser --------------------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="sandbox",
+        description="A 2D physics teaching sandbox for differential-drive robots.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    def add(name: str, func: Callable[[argparse.Namespace], int], help_text: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(func=func)
+        return p
+
+    p = add("demo", cmd_demo, "run the main job on the default course and print a summary")
+    p.add_argument("--world", default=None, help="course (default: the cluttered field)")
+    p.add_argument("--robot")
+    p.add_argument("--seed", type=int, default=0)
+    add("worlds", cmd_worlds, "list the built-in obstacle courses")
+    p = add("show", cmd_show, "print a summary of a world file")
+    p.add_argument("world", help="a built-in world name or a .toml file")
+    p.add_argument("--robot", help="robot preset (e-puck, sparki, turtlebot3-burger)")
+    p = add("drive", cmd_drive, "drive open loop with fixed wheel commands and print a summary")
+    p.add_argument("world", nargs="?", default="empty")
+    p.add_argument("--commands", default="3,3,2;-2,2,1;4,2,3",
+                   help="'left,right,seconds;…' wheel speeds in rad/s (default: %(default)s)")
+    p.add_argument("--robot")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--encoder-noise", type=float, default=None, help="encoder noise std [ticks per tick]")
+    p.add_argument("--save", help="write the trajectory to this .npz file")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        status = args.func(args)
+    except _user_errors() as exc:
+        print(f"sandbox {args.command}: {exc}", file=sys.stderr)
+        status = EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        status = 130
+    sys.stdout.flush()
+    sys.stderr.flush()
+    return status
+
+
+def entry_point() -> None:
+    """Console entry: exit without running interpreter teardown when OMPL was loaded, so its
+    nanobind layer cannot print 'leaked instances' warnings at the user."""
+    status = main()
+    if "ompl" in sys.modules:
+        import os
+
+        os._exit(status)
+    sys.exit(status)
+
+
+if __name__ == "__main__":
+    entry_point()

@@ -1,0 +1,1 @@
+"""Reference controllers: pure functions and small state machines, observation in, wheel speeds out."""
