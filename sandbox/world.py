@@ -141,6 +141,41 @@ class World:
         _check_poses(world, world.source)
         return world
 
+    def scaled(self, factor: float) -> "World":
+        """Every length multiplied by ``factor`` (bounds, obstacles, poses, tolerances); the time
+        limit grows with it. Masses are kept."""
+        k = float(factor)
+        if not (math.isfinite(k) and k > 0):
+            raise ValueError(f"scale factor must be a positive number, got {factor!r}")
+
+        def pose(p: Pose) -> Pose:
+            return Pose(p.x * k, p.y * k, p.theta)
+
+        def obstacle(o: Obstacle) -> Obstacle:
+            return replace(o, vertices=tuple((x * k, y * k) for x, y in o.vertices),
+                           center=(o.center[0] * k, o.center[1] * k), radius=o.radius * k,
+                           size=(o.size[0] * k, o.size[1] * k))
+
+        s = self.settings
+        settings = replace(s, time_limit=s.time_limit * k, position_tolerance=s.position_tolerance * k,
+                           safety_margin=s.safety_margin * k)
+        return replace(self, bounds=tuple(b * k for b in self.bounds), obstacles=tuple(map(obstacle, self.obstacles)),
+                       start=pose(self.start), goal=pose(self.goal), waypoints=tuple(map(pose, self.waypoints)),
+                       settings=settings, name=self.name if k == 1 else f"{self.name}×{k:.3g}")
+
+    def fitted_to(self, robot_name: str) -> "World":
+        """This course for another robot, scaled by the ratio of footprints when the robot is
+        larger than the course's own, and with the time limit stretched for a slower robot."""
+        robot = get_robot(robot_name)
+        own = self.robot
+        factor = max(1.0, robot.radius / own.radius)
+        world = self.scaled(factor) if factor > 1.0 else self
+        slower = max(1.0, own.max_speed / robot.max_speed)
+        world = replace(world, robot_name=robot.name,
+                        settings=replace(world.settings, time_limit=world.settings.time_limit * slower))
+        _check_poses(world, world.source)
+        return world
+
     def summary(self) -> str:
         """A few human-readable lines about this course."""
         w, h = self.size

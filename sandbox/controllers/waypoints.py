@@ -1,0 +1,109 @@
+"""A state machine that drives the feedback controller through a series of waypoints.
+
+States: ``driving`` (towards waypoint i), ``arrived`` (the last waypoint reached in position and
+heading), ``stuck`` (no progress towards the current waypoint for ``stuck_time``). The goal
+criterion per waypoint: intermediate waypoints are passed in position only (within
+``pass_distance``, or once the robot crosses the line through the waypoint square to its
+segment); the last is reached in position and heading, by the go-to-pose law.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..geometry import Pose
+from ..robots import Robot
+from .feedback import FeedbackGains, FeedbackStep, feedback_step, scale_to_limit
+
+
+@dataclass(frozen=True)
+class WaypointSettings:
+    pass_distance: float = 0.01  # [m] a gentle intermediate waypoint counts as passed within this
+    slow_down_distance: float = 0.06  # [m] approach sharp corners slowly from this distance
+    sharp_turn: float = 0.35  # [rad] a change of direction above this is a sharp corner
+    stuck_time: float = 6.0  # [s] without getting `stuck_progress` closer → stuck
+    stuck_progress: float = 0.01  # [m]
+
+
+class WaypointFollower:
+    """``step(observation) -> (φ̇_L, φ̇_R)`` through ``waypoints``; the last one is the goal pose."""
+
+    def __init__(self, robot: Robot, waypoints, start: Pose, gains: FeedbackGains = FeedbackGains(),
+                 settings: WaypointSettings = WaypointSettings(), odometry=None):
+        if not waypoints:
+            raise ValueError("a waypoint follower needs at least one waypoint")
+        self.robot, self.gains, self.settings = robot, gains, settings
+        self.waypoints = [Pose(*w) for w in waypoints]
+        self.odometry = odometry
+        self.index = 0
+        self.state = "driving"
+        self.previous = Pose(*start)  # where the current leg began
+        self.aligning = False
+        self.last: FeedbackStep | None = None
+        self._best = math.inf
+        self._best_time = 0.0
+
+    @property
+    def target(self) -> Pose:
+        return self.waypoints[self.index]
+
+    @property
+    def estimate(self) -> Pose | None:
+        return self.odometry.pose if self.odometry is not None else None
+
+    @property
+    def done(self) -> bool:
+        return self.state in ("arrived", "stuck")
+
+    def _passed(self, pose: Pose) -> bool:
+        """Within the pass distance, or beyond the line through the waypoint across its leg."""
+        target, previous = self.target, self.previous
+        # a sharp corner is passed only close to its vertex, so the robot does not cut it
+        near = self.gains.arrive_distance if self._corner_is_sharp() else self.settings.pass_distance
+        if math.hypot(target.x - pose.x, target.y - pose.y) < near:
+            return True
+        lx, ly = target.x - previous.x, target.y - previous.y
+        return lx * (pose.x - target.x) + ly * (pose.y - target.y) > 0.0
+
+    def _corner_is_sharp(self) -> bool:
+        if self.index + 1 >= len(self.waypoints):
+            return True
+        a, b, c = self.previous, self.target, self.waypoints[self.index + 1]
+        h1 = math.atan2(b.y - a.y, b.x - a.x)
+        h2 = math.atan2(c.y - b.y, c.x - b.x)
+        return abs(math.remainder(h2 - h1, 2 * math.pi)) > self.settings.sharp_turn
+
+    def step(self, obs) -> tuple[float, float]:
+        pose = self.odometry.update(obs.encoders) if self.odometry is not None else obs.pose
+        if self.done:
+            return 0.0, 0.0
+        last_index = len(self.waypoints) - 1
+        while self.index < last_index and self._passed(pose):
+            self.previous = self.target
+            self.index += 1
+            self._best = math.inf
+        final = self.index == last_index
+        target = self.target
+        distance = math.hypot(target.x - pose.x, target.y - pose.y)
+        # progress: closer to the waypoint, or — once there — closer to the goal heading
+        heading_error = abs(math.remainder(target.theta - pose.theta, 2 * math.pi)) if final and not math.isnan(target.theta) else 0.0
+        progress = distance + (heading_error * self.settings.stuck_progress / 0.05 if distance < 2 * self.gains.leave_distance else 0.0)
+        if progress < self._best - self.settings.stuck_progress:
+            self._best, self._best_time = progress, obs.t
+        elif obs.t - self._best_time > self.settings.stuck_time:
+            self.state = "stuck"
+            return 0.0, 0.0
+        # A pass-through waypoint before a sharp corner is approached like a goal (slowing down),
+        # so the robot turns near the planned vertex instead of cutting the corner.
+        slow = final or (distance < self.settings.slow_down_distance and self._corner_is_sharp())
+        decision = feedback_step(pose, target if final else Pose(target.x, target.y, math.nan),
+                                 self.robot, self.gains, self.aligning, scale_to_limit, final=slow)
+        if not final and decision.phase == "done":
+            # close enough to a pass-through point: count it as passed on the next tick
+            decision = feedback_step(pose, target, self.robot, self.gains, False, scale_to_limit, final=False)
+        self.aligning = final and decision.phase in ("align", "done")
+        if final and decision.phase == "done":
+            self.state = "arrived"
+        self.last = decision
+        return decision.left, decision.right
