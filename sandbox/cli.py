@@ -76,18 +76,58 @@ def cmd_drive(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_demo(args: argparse.Namespace) -> int:
-    from .controllers.openloop import DEMO_COMMANDS, parse_commands, run_open_loop
+def _load(args: argparse.Namespace):
+    """The world named on the command line, fitted to ``--robot`` when one is given."""
     from .world import DEFAULT_WORLD, load_world
 
-    world = load_world(args.world or DEFAULT_WORLD)
-    if args.robot:
-        world = world.with_robot(args.robot)
-    print(f"sandbox demo: open-loop wheel commands on '{world.name}' ({world.robot.name})")
-    commands = parse_commands(DEMO_COMMANDS, world.robot)
-    trajectory = run_open_loop(world, commands, seed=args.seed)
-    print(_run_summary(world, trajectory))
+    world = load_world(getattr(args, "world", None) or DEFAULT_WORLD)
+    return world.fitted_to(args.robot) if getattr(args, "robot", None) else world
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from .planning import plan
+
+    world = _load(args)
+    result = plan(world, planner=args.planner, space=args.space, seed=args.seed, time_limit=args.time,
+                  iterations=args.iterations, margin=args.margin)
+    if not result.solved:
+        raise UserError(f"{world.source}: {result.message}")
+    print(result.message)
+    print(f"  clearance {result.min_clearance * 1000:.1f} mm beyond the footprint (margin {result.margin * 1000:.0f} mm); "
+          f"stop: {result.stop}; {'reproducible' if result.reproducible else 'not reproducible'} with seed {result.seed}")
+    for i, w in enumerate(result.waypoints):
+        print(f"  waypoint {i + 1:>2}: {w}")
+    if not args.no_picture:
+        from .render.plan import save_plan_figure
+
+        out = Path(args.out or f"renders/plan-{world.name}-{result.planner}.png")
+        print(f"picture: {save_plan_figure(world, result, out)}")
     return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .pipeline import plan_and_follow
+
+    world = _load(args)
+    print(f"sandbox demo: plan, follow and render '{world.name}' with the {world.robot.name}")
+    course = plan_and_follow(world, planner=args.planner, seed=args.seed)
+    print(f"  plan: {course.plan.message}" if course.plan is not None else "  plan: fixed waypoints from the world file")
+    if course.run is None:
+        raise UserError(f"{world.source}: {course.plan.message}")
+    run = course.run
+    print(f"  run:  {run.message}")
+    print(_run_summary(world, run.trajectory))
+    if not args.no_render:
+        from .render.summary import save_summary_figure
+        from .render.video import render_video
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        trajectory_path = run.trajectory.save(out / f"demo-{world.name}.npz")
+        figure = save_summary_figure(world, run.trajectory, out / f"demo-{world.name}-summary.png")
+        video = render_video(world, run.trajectory, out / f"demo-{world.name}.mp4", fps=args.fps, speedup=args.speedup)
+        print(f"  trajectory: {trajectory_path}\n  summary figure: {figure}\n  video: {video}")
+    return 0 if course.ok else 1
 
 
 def _run_summary(world, trajectory) -> str:
@@ -125,10 +165,26 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
         return p
 
-    p = add("demo", cmd_demo, "run the main job on the default course and print a summary")
+    p = add("demo", cmd_demo, "plan, follow and render the default course; print a summary")
     p.add_argument("--world", default=None, help="course (default: the cluttered field)")
-    p.add_argument("--robot")
+    p.add_argument("--robot", help="robot preset; the course is scaled up for a larger robot")
+    p.add_argument("--planner", default="RRTConnect")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="renders", help="folder for the video, figure and trajectory")
+    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--speedup", type=float, default=4.0, help="simulated seconds per video second")
+    p.add_argument("--no-render", action="store_true", help="skip the video and figure")
+    p = add("plan", cmd_plan, "plan a path around the obstacles with OMPL and draw it")
+    p.add_argument("world")
+    p.add_argument("--planner", default="RRTConnect", help="RRTConnect, RRTstar, PRMstar, BITstar, InformedRRTstar, …")
+    p.add_argument("--space", default="plane", help="plane, se2, dubins or reedsshepp")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--time", type=float, default=None, help="time limit [s] (not reproducible for RRT*/BIT*)")
+    p.add_argument("--iterations", type=int, default=None, help="iteration budget (reproducible)")
+    p.add_argument("--margin", type=float, default=None, help="safety margin beyond the footprint [m]")
+    p.add_argument("--robot")
+    p.add_argument("--out", help="the picture's path (default renders/plan-WORLD-PLANNER.png)")
+    p.add_argument("--no-picture", action="store_true")
     add("worlds", cmd_worlds, "list the built-in obstacle courses")
     p = add("show", cmd_show, "print a summary of a world file")
     p.add_argument("world", help="a built-in world name or a .toml file")
