@@ -208,20 +208,25 @@ def list_worlds(directory: Path = WORLDS_DIR) -> list[Path]:
 
 
 def resolve_world_path(name_or_path: str | Path) -> Path:
-    """A built-in world's name ('maze') or a path to a ``.toml`` file."""
+    """A built-in world's name ('maze') or a path to a ``.toml`` world file or a ROS map ``.yaml``."""
     path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
+    if path.suffix in (".toml", ".yaml", ".yml") or path.exists():
         return path
-    candidate = WORLDS_DIR / f"{name_or_path}.toml"
-    if candidate.exists():
-        return candidate
+    for suffix in (".toml", ".yaml"):
+        candidate = WORLDS_DIR / f"{name_or_path}{suffix}"
+        if candidate.exists():
+            return candidate
     names = ", ".join(p.stem for p in list_worlds())
     raise WorldError(str(name_or_path), "world", f"expected a built-in world ({names}) or a .toml file")
 
 
 def load_world(name_or_path: str | Path) -> World:
     """Read and validate a world file; raises :class:`WorldError` with a one-line message."""
+    from .rosmap import is_ros_map, load_ros_map
+
     path = resolve_world_path(name_or_path)
+    if is_ros_map(path):
+        return load_ros_map(path)
     source = str(path)
     try:
         text = path.read_text(encoding="utf-8")
