@@ -26,7 +26,7 @@ def _user_errors() -> tuple[type[BaseException], ...]:
 
     kinds: list[type[BaseException]] = [UserError, WorldError, CommandListError]
     for module, name in (("sandbox.planning", "PlanningError"), ("sandbox.labs", "LabError"),
-                         ("sandbox.grading.errors", "GradingError")):
+                         ("sandbox.grading.grade", "GradingError")):
         try:
             kinds.append(getattr(__import__(module, fromlist=[name]), name))
         except (ImportError, AttributeError):
@@ -197,6 +197,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--encoder-noise", type=float, default=None, help="encoder noise std [ticks per tick]")
     p.add_argument("--save", help="write the trajectory to this .npz file")
+    from .grading.cli import register as register_grading
+
+    register_grading(add)
     return parser
 
 

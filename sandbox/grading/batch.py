@@ -1,0 +1,189 @@
+"""Grade a folder of submissions in parallel, resumably, into a gradebook.
+
+Every submission's record is written atomically to ``OUT/reports/<name>.json`` the moment it is
+graded, keyed by the digest of its files and of the lab. A batch killed half-way and started
+again skips what is already graded (same digest) and grades the rest: nothing lost, nothing graded
+twice. The gradebook CSV is rebuilt from the records at the end, atomically too. Work runs on a
+local process pool by default, or on a Dask cluster (:mod:`.distributed`).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Callable, Iterable
+
+from ..labs import load_lab
+from .grade import GradingError, grade_submission, submission_digest, submission_name
+from .report import text_report, write_atomic, write_json
+
+
+@dataclass(frozen=True)
+class Job:
+    """One submission to grade."""
+
+    name: str
+    path: str
+    key: str  # digest of the submission and the lab; a record with this key is final
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    gradebook: Path
+    graded: int  # graded in this call
+    skipped: int  # already graded before (resumed)
+    failed: int  # the grader itself failed on these (recorded with the reason)
+
+
+def find_submissions(folder: Path) -> list[Path]:
+    """Each .py file and each sub-folder of ``folder`` is one submission (hidden names skipped)."""
+    if not folder.is_dir():
+        raise GradingError(f"{folder}: submissions: expected a folder of .py files or sub-folders")
+    return sorted(p for p in folder.iterdir()
+                  if not p.name.startswith((".", "_")) and (p.is_dir() or p.suffix == ".py"))
+
+
+def lab_digest(lab, hidden_dir: str | Path | None) -> str:
+    """Digest of the lab's spec, reference and hidden courses: a change regrades everything."""
+    digest = hashlib.sha256()
+    files = sorted(p for p in lab.directory.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+    if hidden_dir:
+        files += sorted(p for p in Path(hidden_dir).rglob("*") if p.is_file())
+    for f in files:
+        digest.update(f.name.encode() + b"\0" + f.read_bytes())
+    return digest.hexdigest()
+
+
+def plan_jobs(lab, submissions: Iterable[Path], hidden_dir) -> list[Job]:
+    lab_key = lab_digest(lab, hidden_dir)
+    jobs, seen = [], set()
+    for path in submissions:
+        name = submission_name(path)
+        if name in seen:
+            raise GradingError(f"{path}: submission: two submissions are named {name!r}")
+        seen.add(name)
+        key = hashlib.sha256((lab_key + submission_digest(path)).encode()).hexdigest()
+        jobs.append(Job(name, str(path), key))
+    return jobs
+
+
+def _record_path(out: Path, name: str) -> Path:
+    return out / "reports" / f"{name}.json"
+
+
+def already_graded(out: Path, job: Job) -> bool:
+    path = _record_path(out, job.name)
+    try:
+        return json.loads(path.read_text()).get("key") == job.key
+    except (OSError, ValueError):
+        return False
+
+
+def grade_job(lab_name: str, job: Job, hidden_dir: str | None, isolation: str, figures: str | None) -> dict:
+    """Grade one job (runs in a worker process). A grader failure becomes a record, not a crash."""
+    try:
+        record = grade_submission(lab_name, job.path, hidden_dir=hidden_dir, isolation=isolation, figures_dir=figures)
+    except Exception as exc:  # the batch goes on; the record says why
+        lab = load_lab(lab_name)
+        record = {"lab": lab.number, "title": lab.title, "submission": job.name, "score": 0.0,
+                  "max_score": sum(t.points for t in lab.tests), "tests": [], "passed": False,
+                  "error": f"{type(exc).__name__}: {exc}"}
+    record["key"] = job.key
+    return record
+
+
+def save_record(out: Path, record: dict) -> None:
+    write_json(_record_path(out, record["submission"]), record)
+    write_atomic(out / "reports" / f"{record['submission']}.txt", text_report(record) + "\n")
+
+
+def write_gradebook(out: Path, jobs: list[Job]) -> Path:
+    """One row per submission, a column per test (scores), then the total; sorted by name."""
+    records = [json.loads(_record_path(out, job.name).read_text()) for job in jobs]
+    test_names: list[str] = []
+    for record in records:
+        for t in record.get("tests", []):
+            if t["name"] not in test_names:
+                test_names.append(t["name"])
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["submission", *test_names, "score", "max_score", "error"])
+    for record in sorted(records, key=lambda r: r["submission"]):
+        scores = {t["name"]: t["score"] for t in record.get("tests", [])}
+        writer.writerow([record["submission"], *(f"{scores.get(n, 0.0):g}" for n in test_names),
+                         f"{record['score']:g}", f"{record['max_score']:g}",
+                         record.get("error") or record.get("load_error") or ""])
+    return write_atomic(out / "gradebook.csv", buffer.getvalue())
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr (silent when stderr is not a terminal, unless forced)."""
+
+    def __init__(self, total: int, label: str, enabled: bool | None = None):
+        self.total, self.label, self.done = total, label, 0
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self.start = time.monotonic()
+
+    def advance(self, note: str = "") -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        width = 30
+        filled = round(width * self.done / max(self.total, 1))
+        elapsed = time.monotonic() - self.start
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
+                         f"{elapsed:5.1f} s {note[:30]:<30}")
+        if self.done >= self.total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_dir: str | Path | None = None,
+                isolation: str = "auto", figures: bool = True, backend: str = "local", scheduler: str | None = None,
+                progress: bool | None = None, on_record: Callable[[dict], None] | None = None) -> BatchResult:
+    """Grade every submission in ``folder`` into ``out`` (reports/, figures/, gradebook.csv)."""
+    lab = load_lab(lab)
+    out = Path(out)
+    all_jobs = plan_jobs(lab, find_submissions(Path(folder)), hidden_dir)
+    todo = [job for job in all_jobs if not already_graded(out, job)]
+    skipped = len(all_jobs) - len(todo)
+    hidden = str(hidden_dir) if hidden_dir else None
+    figures_dir = str(out / "figures") if figures else None
+    bar = ProgressBar(len(todo), f"grading lab {lab.number}", progress)
+    failed = 0
+
+    def finish(record: dict) -> None:
+        nonlocal failed
+        failed += bool(record.get("error"))
+        save_record(out, record)
+        bar.advance(record["submission"])
+        if on_record is not None:
+            on_record(record)
+
+    args = (lab.name, hidden, isolation, figures_dir)
+    if not todo:
+        pass
+    elif backend == "dask":
+        from .distributed import run_on_dask
+
+        run_on_dask(todo, args, finish, scheduler=scheduler, workers=jobs)
+    elif backend != "local":
+        raise GradingError(f"--backend: expected 'local' or 'dask', got {backend!r}")
+    elif jobs <= 1:
+        for job in todo:
+            finish(grade_job(lab.name, job, *args[1:]))
+    else:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+            futures = [pool.submit(grade_job, lab.name, job, *args[1:]) for job in todo]
+            for future in as_completed(futures):
+                finish(future.result())
+    gradebook = write_gradebook(out, all_jobs)
+    return BatchResult(gradebook, len(todo), skipped, failed)

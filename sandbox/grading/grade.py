@@ -1,0 +1,84 @@
+"""Grade one submission: run the lab's checks on isolated student code; keep figures of failures.
+
+The student's code runs in a separate, limited process (:mod:`.isolation`); the physics, the
+checks and the score stay here. The result is a plain, JSON-able record — the same record,
+to the last digit, each time the same submission is graded.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+from ..labs import LABS_DIR, load_lab, with_hidden_tests
+from .checks import run_checks
+from .isolation import IsolatedSubmission, Limits, SandboxError
+
+
+class GradingError(ValueError):
+    """A grading request that cannot be carried out (bad lab, missing submission); one line."""
+
+
+def submission_name(path: Path) -> str:
+    return path.stem if path.is_file() else path.name
+
+
+def submission_digest(path: Path) -> str:
+    """sha256 over the submission's files (names and bytes), to know a regraded one is unchanged."""
+    digest = hashlib.sha256()
+    files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+    for f in files:
+        digest.update(str(f.relative_to(path.parent if path.is_file() else path)).encode())
+        digest.update(b"\0")
+        digest.update(f.read_bytes())
+    return digest.hexdigest()
+
+
+def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None = None,
+                     isolation: str = "auto", figures_dir: str | Path | None = None,
+                     videos: bool = False, limits: Limits | None = None) -> dict:
+    """Grade ``submission`` (a .py file or a folder) on every test of ``lab``, hidden ones included.
+
+    Returns the record: lab, title, submission, digest, isolation, score, max_score, tests[]
+    (name, score, max_score, passed, feedback, hint, hidden, figures). Never raises for what the
+    student's code does.
+    """
+    path = Path(submission)
+    if not path.exists():
+        raise GradingError(f"{path}: submission: expected a .py file or a folder, found nothing")
+    lab = load_lab(lab)
+    forbidden = [LABS_DIR] + ([Path(hidden_dir)] if hidden_dir else [])
+    if hidden_dir is not None:
+        lab = with_hidden_tests(lab, hidden_dir)
+    name = submission_name(path)
+    try:
+        with IsolatedSubmission(path, limits or Limits(), isolation, forbidden=forbidden) as student:
+            report = run_checks(lab, student, include_hidden=True)
+            isolation_used = student.isolation_used
+    except SandboxError as exc:
+        raise GradingError(f"{path}: isolation: {exc}") from None
+    record = report.to_dict()
+    record.update(submission=name, digest=submission_digest(path), isolation=isolation_used)
+    if figures_dir is not None:
+        _attach_figures(report, record, Path(figures_dir) / name, videos)
+    return record
+
+
+def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
+    """A summary figure (and optionally a video) for every failed closed-loop run."""
+    from ..render.summary import save_summary_figure
+
+    for test, entry in zip(report.tests, record["tests"]):
+        entry["figures"] = []
+        if test.passed:
+            continue
+        for i, run in enumerate(test.runs):
+            if run.trajectory is None:
+                continue
+            stem = folder / f"{test.name}-{i + 1}"
+            entry["figures"].append(str(save_summary_figure(run.course.world, run.trajectory, stem.with_suffix(".png"))))
+            if videos:
+                from ..render.video import render_video
+
+                entry["figures"].append(str(render_video(run.course.world, run.trajectory, stem.with_suffix(".mp4"),
+                                                         speedup=4.0, progress=False)))

@@ -1,0 +1,97 @@
+"""Grade reports: the readable text, the JSON record, and Gradescope's ``results.json``.
+
+Everything here is a pure function of a graded submission's record (a plain dict), so a report
+written by a batch worker and one written by ``sandbox grade`` are the same to the last digit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+# Gradescope's test visibilities: hidden tests show once the grades are published.
+VISIBLE, HIDDEN = "visible", "after_published"
+
+
+def write_atomic(path: str | Path, text: str) -> Path:
+    """Write a file so that a reader (or a restart after a kill) sees all of it or none of it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def write_json(path: str | Path, data: Any) -> Path:
+    return write_atomic(path, json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n")
+
+
+def text_report(record: dict) -> str:
+    """The report a student reads: per test PASS/FAIL, points, feedback and a hint."""
+    lines = [f"Lab {record['lab']}: {record['title']} — {record['submission']}"]
+    if record.get("isolation"):
+        lines.append(f"  isolation: {record['isolation']}")
+    if record.get("load_error"):
+        lines.append(f"  cannot load the submission: {record['load_error']}")
+    if record.get("error"):
+        lines.append(f"  grading failed: {record['error']}")
+    tests = record.get("tests", [])
+    width = max([len(t["name"]) for t in tests] + [10])
+    for t in tests:
+        mark = "PASS" if t["passed"] else "FAIL"
+        hidden = " (hidden)" if t.get("hidden") else ""
+        lines.append(f"  {mark}  {t['name']:<{width}} {t['score']:5.1f} / {t['max_score']:<4g}{hidden}")
+        for line in (t.get("feedback") or "").splitlines():
+            lines.append(f"        {line}")
+        if t.get("hint") and not t["passed"]:
+            lines.append(f"        hint: {t['hint']}")
+        for figure in t.get("figures", []):
+            lines.append(f"        figure: {figure}")
+    lines.append(f"  score {record['score']:g} / {record['max_score']:g}")
+    return "\n".join(lines)
+
+
+def gradescope_results(record: dict, execution_time: float) -> dict:
+    """Gradescope's autograder ``results.json`` for one graded submission."""
+    tests = []
+    for t in record.get("tests", []):
+        output = t.get("feedback") or ""
+        if t.get("hint") and not t["passed"]:
+            output += f"\nhint: {t['hint']}"
+        tests.append({
+            "name": t["name"],
+            "score": t["score"],
+            "max_score": t["max_score"],
+            "status": "passed" if t["passed"] else "failed",
+            "output": output.strip(),
+            "visibility": HIDDEN if t.get("hidden") else VISIBLE,
+        })
+    header = [f"Lab {record['lab']}: {record['title']}"]
+    if record.get("isolation"):
+        header.append(f"isolation: {record['isolation']}")
+    if record.get("load_error"):
+        header.append(f"cannot load the submission: {record['load_error']}")
+    if record.get("error"):
+        header.append(f"grading failed: {record['error']}")
+    return {
+        "score": record["score"],
+        "execution_time": round(execution_time, 3),
+        "output": "\n".join(header),
+        "visibility": "visible",
+        "stdout_visibility": "hidden",
+        "tests": tests,
+    }
