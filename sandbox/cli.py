@@ -200,6 +200,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .grading.cli import register as register_grading
 
     register_grading(add)
+    from .cli_lab import register as register_lab
+
+    register_lab(add)
     return parser
 
 

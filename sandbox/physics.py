@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import pymunk
 from pymunk._chipmunk import lib as _lib
 
-from .geometry import Pose
+from .geometry import Pose, wrap_angle
 from .robots import GRAVITY, Robot
 from .world import World
 
@@ -197,8 +197,9 @@ class PhysicsWorld:
 
     @property
     def pose(self) -> Pose:
+        """The chassis pose; θ wrapped to (−π, π] (pymunk's body angle keeps counting turns)."""
         x, y = self.chassis.position
-        return Pose(x, y, self.chassis.angle)
+        return Pose(x, y, wrap_angle(self.chassis.angle))
 
     def wheel_slip(self) -> tuple[bool, bool]:
         """Whether each wheel's contact point is sliding relative to its rim velocity."""

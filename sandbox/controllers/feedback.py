@@ -49,7 +49,9 @@ def scale_to_limit(left: float, right: float, limit: float) -> tuple[float, floa
     if largest <= limit:
         return left, right
     factor = limit / largest
-    return left * factor, right * factor
+    # min() guards against the last rounding step taking a wheel a hair past the limit
+    return (math.copysign(min(abs(left * factor), limit), left),
+            math.copysign(min(abs(right * factor), limit), right))
 
 
 def clip_each(left: float, right: float, limit: float) -> tuple[float, float]:

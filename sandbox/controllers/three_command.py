@@ -45,16 +45,25 @@ def three_commands(
 class ThreeCommandController:
     """Plays the three commands back, one control tick at a time; then stops."""
 
-    def __init__(self, robot: Robot, goal: Pose, start: Pose, control_dt: float, speed_fraction: float = 0.5):
+    def __init__(self, robot: Robot, goal: Pose, start: Pose, control_dt: float, speed_fraction: float = 0.5,
+                 pause: float = 0.3):
+        """``pause`` [s] at standstill after each command, so the motors' acceleration ramps of
+        one command do not bleed into the next."""
         self.goal = Pose(*goal)
         self.commands = three_commands(start, self.goal, robot, speed_fraction, control_dt)
-        self._schedule = [(left, right) for left, right, duration in self.commands
-                          for _ in range(round(duration / control_dt))]
+        rest = [(0.0, 0.0)] * round(pause / control_dt)
+        self._schedule = [step for left, right, duration in self.commands
+                          for step in [(left, right)] * round(duration / control_dt) + (rest if duration else [])]
         self._tick = 0
 
     @property
     def target(self) -> Pose:
         return self.goal
+
+    @property
+    def ticks(self) -> int:
+        """Control ticks the whole schedule takes, pauses included."""
+        return len(self._schedule)
 
     @property
     def done(self) -> bool:

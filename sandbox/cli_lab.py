@@ -1,0 +1,251 @@
+"""``sandbox lab``: list the labs, show a challenge, run a solution (optionally step by step),
+check a solution against the lab's public tests.
+
+Registered into the main parser by :func:`register`. Bad input (an unknown lab, a missing file,
+a solution that does not import or fails while running) raises :class:`sandbox.labs.LabError`,
+which ``sandbox.cli`` prints as one line with exit status 2. ``lab check`` exits 0 when every
+public test passes and 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Callable, TextIO
+
+EXIT_FAILED_CHECKS = 1
+
+
+def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argparse.ArgumentParser]) -> argparse.ArgumentParser:
+    """Add the ``lab`` command with the helper ``add(name, func, help)`` of ``sandbox.cli.build_parser``."""
+    parser = add("lab", cmd_lab, "the labs: list them, show a challenge, run or check a solution")
+    actions = parser.add_subparsers(dest="lab_action", metavar="ACTION")
+
+    p = actions.add_parser("list", help="list the labs", description="List the labs with their points.")
+    p.set_defaults(lab_func=_cmd_list)
+
+    p = actions.add_parser("show", help="print a lab's challenge text and its tests",
+                           description="Print a lab's challenge text (its README) and the tests it is graded on.")
+    p.add_argument("lab", help="lab number (1–4), folder name or path")
+    p.set_defaults(lab_func=_cmd_show)
+
+    p = actions.add_parser("run", help="run a solution on the lab's course and print a summary",
+                           description="Run a solution (the lab's reference solution when none is given) on the "
+                                       "lab's default course, or on --world, and print a summary.")
+    p.add_argument("lab", help="lab number (1–4), folder name or path")
+    p.add_argument("--solution", metavar="FILE", help="your solution file (default: the lab's reference)")
+    p.add_argument("--world", metavar="W", help="a built-in world or a .toml file, from its start to its goal")
+    p.add_argument("--seed", type=int, default=0, help="simulation seed (encoder noise)")
+    p.add_argument("--step", nargs="?", const="auto", choices=("auto", "tick", "waypoint"), default=None,
+                   help="pause after every control tick (lab 4: every waypoint) until Enter; "
+                        "a number skips that many, c runs to the end, q quits; end of input runs to the end")
+    p.add_argument("--save", metavar="FILE", help="write the trajectory to this .npz file")
+    p.set_defaults(lab_func=_cmd_run)
+
+    p = actions.add_parser("check", help="run the lab's public checks on a solution",
+                           description="Run the lab's public checks on a solution and say what passed, with a "
+                                       "hint for each failure. Exit status 0 when every check passes, 1 otherwise.")
+    p.add_argument("lab", help="lab number (1–4), folder name or path")
+    p.add_argument("--solution", metavar="FILE", help="your solution file (default: the lab's reference)")
+    p.add_argument("--hidden", action="store_true", help="include the hidden tests (instructors)")
+    p.add_argument("--hidden-dir", metavar="DIR", help="extra hidden tests: DIR/<lab folder>.toml (implies --hidden)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(lab_func=_cmd_check)
+    return parser
+
+
+def cmd_lab(args: argparse.Namespace) -> int:
+    func = getattr(args, "lab_func", None)
+    if func is None:
+        print("sandbox lab: expected an action: list, show N, run N [--solution FILE], check N --solution FILE",
+              file=sys.stderr)
+        return 2
+    return func(args)
+
+
+# --- list, show ---------------------------------------------------------------------------------
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from .labs import list_labs
+
+    for lab in list_labs():
+        hidden = lab.points - lab.public_points
+        extra = f" (+{hidden:g} hidden)" if hidden else ""
+        print(f"{lab.number}  {lab.slug:<22} {lab.title}  [{lab.public_points:g} points{extra}]")
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from .labs import load_lab
+
+    lab = load_lab(args.lab)
+    print(lab.readme().rstrip())
+    print()
+    print(lab.describe())
+    return 0
+
+
+# --- run --------------------------------------------------------------------------------------
+
+
+class StopRun(Exception):
+    """The user asked to quit a step-by-step run."""
+
+
+def _deg(angle: float) -> str:
+    return "   nan°" if not math.isfinite(angle) else f"{math.degrees(angle):+7.1f}°"
+
+
+def _speeds(pair, saturated=(False, False)) -> str:
+    return "[" + ", ".join(f"{v:+6.2f}{'*' if s else ' '}" for v, s in zip(pair, saturated)) + "]"
+
+
+def format_tick(info) -> str:
+    """One line of the step-through view (``*`` marks a request beyond the wheel limit)."""
+    p = info.pose
+    parts = [f"t {info.t:8.3f} s", f"pose ({p.x:6.3f}, {p.y:6.3f}, {_deg(p.theta)})"]
+    if info.estimate is not None:
+        ex, ey, et = info.estimate
+        parts.append(f"estimate ({ex:6.3f}, {ey:6.3f}, {_deg(et)})")
+        parts.append(f"drift {math.hypot(ex - p.x, ey - p.y) * 1000:6.1f} mm")
+    if math.isfinite(info.rho):
+        eta = "   —  " if not math.isfinite(info.eta) else f"{info.eta:+6.3f}"
+        parts.append(f"ρ {info.rho * 1000:7.1f} mm  α {info.alpha:+6.3f}  η {eta}")
+    parts.append(f"requested {_speeds(info.requested, info.saturated)}")
+    parts.append(f"applied {_speeds(info.applied)}")
+    if info.waypoint is not None:
+        parts.append(f"waypoint {info.waypoint + 1}/{info.waypoints}")
+    if any(info.saturated):
+        parts.append("SATURATED")
+    if info.bumped:
+        parts.append("BUMPED")
+    if info.note:
+        parts.append(info.note)
+    return "  ".join(parts)
+
+
+class Stepper:
+    """The ``on_tick`` of a step-by-step run: prints a tick (or, by waypoint, the tick a new
+    waypoint is reached) and waits for a line on ``stdin``. Enter: one more; a number: that
+    many more; ``c``: run to the end; ``q``: quit. End of input runs to the end."""
+
+    def __init__(self, unit: str = "tick", stdin: TextIO | None = None, out: TextIO | None = None,
+                 interactive: bool | None = None):
+        self.unit = unit
+        self.stdin = stdin or sys.stdin
+        self.out = out or sys.stdout
+        self.interactive = self.stdin.isatty() if interactive is None else interactive
+        self.stepping = True
+        self.skip = 0
+        self._waypoint: int | None = -1
+
+    def __call__(self, info) -> None:
+        if not self.stepping:
+            return
+        if self.unit == "waypoint":
+            if info.waypoint == self._waypoint:
+                return
+            self._waypoint = info.waypoint
+        print(format_tick(info), file=self.out)
+        if self.skip > 0:
+            self.skip -= 1
+            return
+        self._wait()
+
+    def _wait(self) -> None:
+        if self.interactive:
+            what = "waypoint" if self.unit == "waypoint" else "tick"
+            print(f"[Enter: next {what}, N: {what}s ahead, c: run to the end, q: quit] ", end="", file=self.out)
+            self.out.flush()
+        line = self.stdin.readline()
+        if line == "":
+            self.stepping = False
+            print("(end of input: running to the end)", file=self.out)
+            return
+        command = line.strip().lower()
+        if command in ("c", "continue"):
+            self.stepping = False
+        elif command in ("q", "quit", "exit"):
+            raise StopRun()
+        elif command.isdigit() and int(command) > 0:
+            self.skip = int(command) - 1
+
+
+def run_summary(lab, run, solution_name: str) -> str:
+    """A few lines about a finished run."""
+    result, course = run.result, run.course
+    traj = result.trajectory
+    lines = [f"lab {lab.number} on '{course.world.name}' ({course.label}), {course.robot.name}, {solution_name}",
+             f"  outcome          {result.outcome}: {result.message}"]
+    if run.course_set.kind != "open_loop":
+        lines.append(f"  goal             {course.goal}   final pose {traj.final_pose}")
+    else:
+        lines.append(f"  start            {course.start}   final pose {traj.final_pose}")
+        for name, rows in run.estimates.items():
+            if name in run.function_errors:
+                lines.append(f"  {name:<22} {run.function_errors[name]}")
+                continue
+            error = math.hypot(rows[-1, 0] - traj.pose[-1, 0], rows[-1, 1] - traj.pose[-1, 1])
+            worst = max(math.hypot(a - c, b - e) for (a, b, _), (c, e, _) in zip(rows, traj.pose))
+            lines.append(f"  {name:<22} drift at the end {error * 1000:.1f} mm, at most {worst * 1000:.1f} mm")
+    if run.commands:
+        shown = "; ".join(f"[{l:+.3f}, {r:+.3f}] for {d:.3f} s" for l, r, d in run.commands)
+        lines.append(f"  commands         {shown}")
+    if run.waypoints:
+        planned = f", the planner's path {run.plan.length:.3f} m" if run.plan is not None else ""
+        lines.append(f"  waypoints        {len(run.waypoints)} (the last is the goal){planned}")
+    lines += [
+        f"  time             {traj.duration:.2f} s simulated, {len(traj)} ticks",
+        f"  path driven      {traj.path_length:.3f} m",
+        f"  collisions       {traj.collision_count}",
+        f"  wheel saturation {traj.saturation_time():.2f} s with a request beyond the limit",
+        f"  pose given       {'yes' if run.course_set.true_pose else 'no (odometry only)'}",
+    ]
+    return "\n".join(lines)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .labs import load_lab, run_lab_course
+
+    lab = load_lab(args.lab)
+    solution = args.solution
+    name = solution or f"the reference solution ({lab.solution_path.relative_to(lab.directory.parent.parent) if lab.directory.parent.parent in lab.solution_path.parents else lab.solution_path})"
+    on_tick = None
+    if args.step:
+        unit = args.step
+        if unit == "auto":
+            unit = "waypoint" if lab.course_set(lab.run_courses).kind == "waypoints" else "tick"
+        on_tick = Stepper(unit)
+    try:
+        run = run_lab_course(lab, solution, world=args.world, seed=args.seed, on_tick=on_tick)
+    except StopRun:
+        print("stopped.")
+        return 0
+    print(run_summary(lab, run, name))
+    if args.save:
+        print(f"trajectory saved to {run.result.trajectory.save(args.save)}")
+    return 0
+
+
+# --- check ------------------------------------------------------------------------------------
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from .grading.checks import InProcessSubmission, run_checks
+    from .labs import LabError, load_lab
+
+    lab = load_lab(args.lab)
+    path = args.solution or lab.solution_path
+    submission = InProcessSubmission(path)
+    if submission.load_error:
+        raise LabError(submission.load_error)
+    hidden = args.hidden or args.hidden_dir is not None
+    report = run_checks(lab, submission, include_hidden=hidden, hidden_dir=args.hidden_dir)
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2, ensure_ascii=False))
+    else:
+        print(report.summary())
+    return 0 if report.passed else EXIT_FAILED_CHECKS

@@ -1,0 +1,1 @@
+"""Auto-grading: the check engine (checks), the submission protocol, and isolated runs."""
