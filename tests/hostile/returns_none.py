@@ -1,0 +1,13 @@
+"""Returns None instead of numbers."""
+
+
+def forward_kinematics(r, L, phi_dot_l, phi_dot_r):
+    return None
+
+
+class Controller:
+    def __init__(self, params):
+        pass
+
+    def step(self, obs):
+        return None
