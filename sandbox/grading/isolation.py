@@ -65,6 +65,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable, Literal, Sequence
 
+from .protocol import CALL_KINDS, CallResult
+
 __all__ = [
     "KINDS",
     "CallResult",
@@ -78,7 +80,7 @@ __all__ = [
     "check_wheel_command",
 ]
 
-KINDS = ("ok", "missing", "exception", "timeout", "crashed", "bad_output", "memory", "output_limit")
+KINDS = CALL_KINDS
 """Every value :attr:`CallResult.kind` can take."""
 
 Isolation = Literal["auto", "bwrap", "rlimits"]
@@ -159,41 +161,6 @@ class Limits:
             f"{self.processes} processes, files up to {_mib(self.file_bytes)}, "
             f"output up to {_mib(self.output_bytes)}"
         )
-
-
-@dataclass(frozen=True)
-class CallResult:
-    """What came back from one call into the submission."""
-
-    ok: bool
-    """True when the call returned a value (which may still be a wrong one: check it)."""
-    value: Any = None
-    """The returned value as plain JSON data (numbers, strings, lists, dicts, None)."""
-    error: str | None = None
-    """One line a student can act on, or None when ``ok``."""
-    kind: str = "ok"
-    """One of :data:`KINDS`."""
-    line: int | None = None
-    """Line in the submission where the exception was raised, when known."""
-    stdout_tail: str = ""
-    """The last ~2 KB the submission printed during this call."""
-    label: str = ""
-    """What was called, e.g. ``"forward_kinematics"`` or ``"Controller.step"``."""
-    function: str | None = None
-    """The student's function the failing line is in (exceptions, sys.exit, memory)."""
-
-    def checked(self, checker: Callable[..., tuple[bool, Any]]) -> "CallResult":
-        """Run ``checker(value, what=label)`` on an ``ok`` result.
-
-        ``checker`` returns ``(True, clean_value)`` or ``(False, message)`` like
-        :func:`check_wheel_command`; a refused value becomes a ``bad_output`` result.
-        """
-        if not self.ok:
-            return self
-        good, out = checker(self.value, what=self.label or "the submission")
-        if good:
-            return replace(self, value=out)
-        return replace(self, ok=False, kind="bad_output", error=str(out))
 
 
 @dataclass(frozen=True)

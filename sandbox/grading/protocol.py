@@ -34,9 +34,9 @@ from __future__ import annotations
 import os
 import re
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import TracebackType
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Callable, Protocol, runtime_checkable
 
 #: Every value of :attr:`CallResult.kind`.
 CALL_KINDS: tuple[str, ...] = ("ok", "missing", "exception", "timeout", "crashed", "bad_output", "memory",
@@ -45,15 +45,26 @@ CALL_KINDS: tuple[str, ...] = ("ok", "missing", "exception", "timeout", "crashed
 
 @dataclass(frozen=True)
 class CallResult:
-    """The outcome of one call into a submission."""
+    """The outcome of one call into a submission (in-process or isolated)."""
 
-    ok: bool
-    value: Any = None
-    error: str | None = None  # one line; for exceptions "<ExceptionType>: <message>"
+    ok: bool  # the call returned a value (which may still be a wrong one: check it)
+    value: Any = None  # the returned value as plain data (numbers, strings, lists, dicts, None)
+    error: str | None = None  # one line a student can act on; None when ok
     kind: str = "ok"  # one of CALL_KINDS
     line: int | None = None  # line in the student's file (deepest frame there)
     stdout_tail: str = ""  # the last characters the call printed
+    label: str = ""  # what was called, e.g. "forward_kinematics" or "Controller.step"
     function: str | None = None  # the student function the failing line is in
+
+    def checked(self, checker: Callable[..., tuple[bool, Any]]) -> "CallResult":
+        """Run ``checker(value, what=label)`` on an ``ok`` result; ``checker`` returns
+        ``(True, clean_value)`` or ``(False, message)``, and a refused value becomes ``bad_output``."""
+        if not self.ok:
+            return self
+        good, out = checker(self.value, what=self.label or "the submission")
+        if good:
+            return replace(self, value=out)
+        return replace(self, ok=False, kind="bad_output", error=str(out))
 
     @property
     def exception_type(self) -> str | None:
@@ -124,13 +135,13 @@ def exception_result(exc: BaseException, path: str, stdout_tail: str = "",
     if line is None:
         line = default_line
     if isinstance(exc, MemoryError):
-        return CallResult(False, None, "MemoryError: ran out of memory", "memory", line, stdout_tail, function)
+        return CallResult(False, None, "MemoryError: ran out of memory", "memory", line, stdout_tail, function=function)
     if isinstance(exc, SystemExit):
         return CallResult(False, None, f"SystemExit: the code called exit({exc.code!r})", "crashed", line,
-                          stdout_tail, function)
+                          stdout_tail, function=function)
     message = one_line(exc) if str(exc) else ""
     text = f"{type(exc).__name__}: {message}" if message else type(exc).__name__
-    return CallResult(False, None, text, "exception", line, stdout_tail, function)
+    return CallResult(False, None, text, "exception", line, stdout_tail, function=function)
 
 
 def is_not_implemented(result: Any) -> bool:
