@@ -130,6 +130,73 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0 if course.ok else 1
 
 
+def _detect_lab(solution: str) -> int:
+    """Which lab a solution file answers, from what it defines (without running it)."""
+    import ast
+
+    try:
+        tree = ast.parse(Path(solution).read_text(encoding="utf-8"), filename=solution)
+    except OSError as exc:
+        raise UserError(f"{solution}: cannot read the file ({exc.strerror or exc})") from None
+    except SyntaxError as exc:
+        raise UserError(f"{solution}, line {exc.lineno}: SyntaxError: {exc.msg}") from None
+    names = {node.name for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))}
+    for lab, marker in ((4, "WaypointController"), (3, "Controller"), (2, "three_commands"), (1, "update_odometry")):
+        if marker in names:
+            return lab
+    raise UserError(f"{solution}: expected a lab solution (WaypointController, Controller, three_commands or "
+                    f"update_odometry); name the lab with --lab")
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    """Render a run of a solution (the reference pipeline by default) on a course."""
+    if args.out and Path(args.out).suffix.lower() not in (".mp4", ".gif", ".png"):
+        raise UserError(f"--out {args.out}: expected a .mp4, .gif or .png file")
+    size = _size(args.size)
+    world = _load(args)
+    if args.solution or args.lab:
+        from .labs import run_lab
+
+        lab = args.lab or _detect_lab(args.solution)
+        run = run_lab(lab, solution=args.solution, world=world, seed=args.seed)
+        label = Path(args.solution).stem if args.solution else f"lab{lab}-reference"
+    else:
+        from .pipeline import plan_and_follow
+
+        course = plan_and_follow(world, seed=args.seed)
+        if course.run is None:
+            raise UserError(f"{world.source}: {course.plan.message}")
+        run, label = course.run, "reference"
+    print(f"{world.name}, {label}: {run.message}")
+    out = Path(args.out or f"renders/{world.name}-{label}.mp4")
+    if out.suffix.lower() == ".png":
+        from .render.summary import save_summary_figure
+
+        print(f"summary figure: {save_summary_figure(world, run.trajectory, out)}")
+    else:
+        from .render.video import render_video
+
+        print(f"video: {render_video(world, run.trajectory, out, fps=args.fps, speedup=args.speedup, size=size)}")
+    if args.frames:
+        from .render.video import save_frames_png
+
+        frames = save_frames_png(world, run.trajectory, args.frames, fps=args.fps, speedup=args.speedup, size=size)
+        print(f"{len(frames)} PNG frames in {args.frames}")
+    if args.save:
+        print(f"trajectory: {run.trajectory.save(args.save)}")
+    return 0
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise UserError(f"--size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 800x600") from None
+    if width < 64 or height < 48:
+        raise UserError(f"--size {text!r}: expected at least 64x48 pixels")
+    return width, height
+
+
 def _run_summary(world, trajectory) -> str:
     from .kinematics import pose_errors
 
@@ -185,6 +252,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot")
     p.add_argument("--out", help="the picture's path (default renders/plan-WORLD-PLANNER.png)")
     p.add_argument("--no-picture", action="store_true")
+    p = add("render", cmd_render, "render a run of a solution (the reference by default) to a video or figure")
+    p.add_argument("world")
+    p.add_argument("--solution", help="a lab solution file (the lab is detected from what it defines)")
+    p.add_argument("--lab", type=int, choices=(1, 2, 3, 4), help="the lab the solution is for")
+    p.add_argument("--out", help="renders/NAME.mp4, .gif (a video) or .png (the run summary figure)")
+    p.add_argument("--robot")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per video second")
+    p.add_argument("--size", default="800x600", help="video size WIDTHxHEIGHT (default 800x600)")
+    p.add_argument("--frames", help="also write every frame as a PNG into this folder")
+    p.add_argument("--save", help="also save the trajectory (.npz)")
     add("worlds", cmd_worlds, "list the built-in obstacle courses")
     p = add("show", cmd_show, "print a summary of a world file")
     p.add_argument("world", help="a built-in world name or a .toml file")
