@@ -50,7 +50,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .geometry import Pose
-from .world import World, WorldError, world_from_dict
+from .world import World, WorldError, read_text, world_from_dict
 
 ROS_MAP_SUFFIXES = (".yaml", ".yml")
 MODES = ("trinary", "scale")
@@ -152,12 +152,7 @@ def read_ros_map(yaml_path: str | Path) -> RosMap:
 
     path = Path(yaml_path)
     source = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise WorldError(source, "file", f"expected a readable file ({exc.strerror or exc})") from None
-    except UnicodeDecodeError:
-        raise WorldError(source, "file", "expected UTF-8 text") from None
+    text = read_text(path)
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

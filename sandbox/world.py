@@ -227,14 +227,17 @@ def load_world(name_or_path: str | Path) -> World:
     path = resolve_world_path(name_or_path)
     if is_ros_map(path):
         return load_ros_map(path)
-    source = str(path)
+    return parse_world(read_text(path), source=str(path), default_name=path.stem)
+
+
+def read_text(path: Path) -> str:
+    """A world (or map) file's text; a missing or unreadable file is a one-line WorldError."""
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise WorldError(source, "file", f"expected a readable file ({exc.strerror or exc})") from None
+        raise WorldError(str(path), "file", f"expected a readable file ({exc.strerror or exc})") from None
     except UnicodeDecodeError:
-        raise WorldError(source, "file", "expected UTF-8 text") from None
-    return parse_world(text, source=source, default_name=path.stem)
+        raise WorldError(str(path), "file", "expected UTF-8 text") from None
 
 
 def parse_world(text: str, source: str = "<string>", default_name: str = "world") -> World:
