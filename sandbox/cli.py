@@ -314,9 +314,9 @@ def entry_point() -> None:
     nanobind layer cannot print 'leaked instances' warnings at the user."""
     status = main()
     if "ompl" in sys.modules:
-        import os
+        from .planning import quiet_exit
 
-        os._exit(status)
+        quiet_exit(status)
     sys.exit(status)
 
 
