@@ -165,6 +165,9 @@ class Simulation:
         info = {
             "world": self.world.name,
             "world_source": self.world.source,
+            "world_scale": self.world.scale,
+            "start": list(self.world.start),
+            "goal": list(self.world.goal),
             "robot": self.robot.name,
             "seed": self.seed,
             "physics_hz": self.physics_hz,

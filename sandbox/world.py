@@ -98,6 +98,7 @@ class World:
     waypoints: tuple[Pose, ...] = ()
     settings: WorldSettings = field(default_factory=WorldSettings)
     source: str = "<memory>"
+    scale: float = 1.0  # how much this course was scaled from its file (see ``scaled``)
 
     @property
     def robot(self) -> Robot:
@@ -141,6 +142,18 @@ class World:
         _check_poses(world, world.source)
         return world
 
+    def as_run(self, meta: dict) -> "World":
+        """This course as a recorded run had it: scaled, with the run's start, goal and robot
+        (``Trajectory.meta`` keys world_scale, start, goal, robot)."""
+        world = self.scaled(meta["world_scale"] / self.scale) if meta.get("world_scale", self.scale) != self.scale else self
+        changes: dict[str, Any] = {}
+        for key in ("start", "goal"):
+            if isinstance(meta.get(key), (list, tuple)) and len(meta[key]) == 3:
+                changes[key] = Pose(*map(float, meta[key]))
+        if isinstance(meta.get("robot"), str):
+            changes["robot_name"] = meta["robot"]
+        return replace(world, **changes) if changes else world
+
     def scaled(self, factor: float) -> "World":
         """Every length multiplied by ``factor`` (bounds, obstacles, poses, tolerances); the time
         limit grows with it. Masses are kept."""
@@ -161,7 +174,8 @@ class World:
                            safety_margin=s.safety_margin * k)
         return replace(self, bounds=tuple(b * k for b in self.bounds), obstacles=tuple(map(obstacle, self.obstacles)),
                        start=pose(self.start), goal=pose(self.goal), waypoints=tuple(map(pose, self.waypoints)),
-                       settings=settings, name=self.name if k == 1 else f"{self.name}×{k:.3g}")
+                       settings=settings, name=self.name if k == 1 else f"{self.name}×{k:.3g}",
+                       scale=self.scale * k)
 
     def fitted_to(self, robot_name: str) -> "World":
         """This course for another robot, scaled by the ratio of footprints when the robot is

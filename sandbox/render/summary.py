@@ -34,8 +34,8 @@ def world_for(trajectory: "Trajectory") -> "World | None":
         value = meta.get(key)
         if isinstance(value, str) and value:
             try:
-                return load_world(value)
-            except (WorldError, OSError):
+                return load_world(value).as_run(meta)
+            except (WorldError, OSError, KeyError, ValueError):
                 continue
     return None
 
