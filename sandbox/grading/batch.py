@@ -87,14 +87,14 @@ def already_graded(out: Path, job: Job) -> bool:
         return False
 
 
-def grade_job(lab_name: str, job: Job, hidden_dir: str | None, isolation: str, figures: str | None) -> dict:
+def grade_job(lab_name: int | str | Path, job: Job, hidden_dir: str | None, isolation: str, figures: str | None) -> dict:
     """Grade one job (runs in a worker process). A grader failure becomes a record, not a crash."""
     try:
         record = grade_submission(lab_name, job.path, hidden_dir=hidden_dir, isolation=isolation, figures_dir=figures)
     except Exception as exc:  # the batch goes on; the record says why
         lab = load_lab(lab_name)
         record = {"lab": lab.number, "title": lab.title, "submission": job.name, "score": 0.0,
-                  "max_score": sum(t.points for t in lab.tests), "tests": [], "passed": False,
+                  "max_score": lab.points, "tests": [], "passed": False,
                   "error": f"{type(exc).__name__}: {exc}"}
     record["key"] = job.key
     return record
@@ -168,7 +168,8 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
         if on_record is not None:
             on_record(record)
 
-    args = (lab.name, hidden, isolation, figures_dir)
+    # workers load the lab from its folder: a lab spec outside labs/ is graded as given
+    args = (str(lab.directory), hidden, isolation, figures_dir)
     if not todo:
         pass
     elif backend == "dask":
@@ -179,10 +180,10 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
         raise GradingError(f"--backend: expected 'local' or 'dask', got {backend!r}")
     elif jobs <= 1:
         for job in todo:
-            finish(grade_job(lab.name, job, *args[1:]))
+            finish(grade_job(args[0], job, *args[1:]))
     else:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-            futures = [pool.submit(grade_job, lab.name, job, *args[1:]) for job in todo]
+            futures = [pool.submit(grade_job, args[0], job, *args[1:]) for job in todo]
             for future in as_completed(futures):
                 finish(future.result())
     gradebook = write_gradebook(out, all_jobs)

@@ -210,6 +210,7 @@ class TestResult:
     cases_passed: int = 0
     mistakes: tuple[str, ...] = ()  # classic mistakes recognised
     runs: tuple[LabRun, ...] = ()
+    run_passed: tuple[bool, ...] = ()  # closed-loop tests: whether each of ``runs`` passed
 
     def to_dict(self) -> dict:
         return {"name": self.name, "check": self.check, "score": self.score, "max_score": self.max_score,
@@ -982,7 +983,7 @@ def _closed_loop_test(spec: TestSpec, runs: Sequence[LabRun], submission) -> Tes
     return TestResult(name=spec.name, check=spec.check, score=round(spec.points * passed / n, 2),
                       max_score=spec.points, passed=passed == n, feedback="\n".join(lines), hint=hint,
                       hidden=spec.hidden, description=spec.description, cases=n, cases_passed=passed,
-                      runs=tuple(runs))
+                      runs=tuple(runs), run_passed=tuple(bool(ok) for ok, _, _ in outcomes))
 
 
 # --- the entry point ------------------------------------------------------------------------------

@@ -20,19 +20,24 @@ def cmd_grade(args: argparse.Namespace) -> int:
     if args.submission is None:
         raise GradingError("grade: expected a submission (a .py file or a folder) after the lab")
     from .grade import grade_submission
-    from .report import gradescope_results, text_report, write_json
+    from .report import gradescope_failure, gradescope_results, text_report, write_json
 
     started = time.perf_counter()
     figures = None if args.no_figures else Path(args.figures)
-    record = grade_submission(args.lab, args.submission, hidden_dir=args.hidden, isolation=args.isolation,
-                              figures_dir=figures, videos=args.videos)
+    gradescope_out = Path(args.out or "/autograder/results/results.json")
+    try:
+        record = grade_submission(args.lab, args.submission, hidden_dir=args.hidden, isolation=args.isolation,
+                                  figures_dir=figures, videos=args.videos)
+    except GradingError as exc:
+        if args.gradescope:  # Gradescope shows the reason instead of "the autograder failed"
+            write_json(gradescope_out, gradescope_failure(str(exc), time.perf_counter() - started))
+        raise
     elapsed = time.perf_counter() - started
     print(text_report(record))
     if args.json:
         print(f"JSON report: {write_json(args.json, record)}")
     if args.gradescope:
-        out = Path(args.out or "/autograder/results/results.json")
-        print(f"Gradescope results: {write_json(out, gradescope_results(record, elapsed))}")
+        print(f"Gradescope results: {write_json(gradescope_out, gradescope_results(record, elapsed))}")
     return 0
 
 

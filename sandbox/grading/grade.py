@@ -47,7 +47,10 @@ def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None 
     if not path.exists():
         raise GradingError(f"{path}: submission: expected a .py file or a folder, found nothing")
     lab = load_lab(lab)
-    forbidden = [LABS_DIR] + ([Path(hidden_dir)] if hidden_dir else [])
+    # never readable by the submission: every lab's reference and spec (this lab's folder too,
+    # should it live outside the repository) and the hidden courses
+    forbidden = [LABS_DIR.resolve(), lab.directory.resolve()] + ([Path(hidden_dir).resolve()] if hidden_dir else [])
+    forbidden = list(dict.fromkeys(forbidden))
     if hidden_dir is not None:
         lab = with_hidden_tests(lab, hidden_dir)
     name = submission_name(path)
@@ -65,20 +68,34 @@ def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None 
 
 
 def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
-    """A summary figure (and optionally a video) for every failed closed-loop run."""
+    """A summary figure (and optionally a video) for every failed closed-loop run.
+
+    A run is drawn once, however many tests it failed (``<course set>-<run>.png``); each failed
+    test lists the figures of the runs it failed on. Passed tests list none.
+    """
     from ..render.summary import save_summary_figure
 
+    drawn: dict[tuple[str, int], list[str]] = {}
     for test, entry in zip(report.tests, record["tests"]):
         entry["figures"] = []
         if test.passed:
             continue
-        for i, run in enumerate(test.runs):
-            if run.trajectory is None:
+        verdicts = test.run_passed or (False,) * len(test.runs)
+        for i, (run, ok) in enumerate(zip(test.runs, verdicts)):
+            if ok or run.trajectory is None:
                 continue
-            stem = folder / f"{test.name}-{i + 1}"
-            entry["figures"].append(str(save_summary_figure(run.course.world, run.trajectory, stem.with_suffix(".png"))))
-            if videos:
-                from ..render.video import render_video
+            key = (run.course_set.name, i)
+            if key not in drawn:
+                stem = folder / f"{_safe_name(run.course_set.name)}-{i + 1}"
+                files = [str(save_summary_figure(run.course.world, run.trajectory, stem.with_suffix(".png")))]
+                if videos:
+                    from ..render.video import render_video
 
-                entry["figures"].append(str(render_video(run.course.world, run.trajectory, stem.with_suffix(".mp4"),
-                                                         speedup=4.0, progress=False)))
+                    files.append(str(render_video(run.course.world, run.trajectory, stem.with_suffix(".mp4"),
+                                                  speedup=4.0, progress=False)))
+                drawn[key] = files
+            entry["figures"].extend(drawn[key])
+
+
+def _safe_name(text: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in text) or "run"

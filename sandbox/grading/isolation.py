@@ -887,7 +887,8 @@ class IsolatedSubmission:
                      "ptrace and signals to other processes")
         if self.mode == "bwrap":
             if self._as_root:
-                who = (f"runs as unprivileged uid {self._uid} with all capabilities dropped "
+                # the uid is left out: it differs at every grading, and the report must not
+                who = ("runs as unprivileged uid (a dedicated one) with all capabilities dropped "
                        "(empty bounding set, no_new_privs)")
             else:
                 who = "runs in a user namespace as the grader's uid with no capabilities"
@@ -896,7 +897,7 @@ class IsolatedSubmission:
                     f"of {_mib(L.scratch_bytes)} at /tmp, {who}, die-with-parent) + {rl} + {hook}{common}")
         why = self._fallback_reason or "bubblewrap not used"
         if self._uid is not None:
-            who = f"runs as unprivileged uid {self._uid}, so RLIMIT_NPROC and file permissions apply"
+            who = "runs as unprivileged uid (a dedicated one), so RLIMIT_NPROC and file permissions apply"
         elif self._as_root:
             who = (f"runs as uid 0 with all capabilities dropped because {self._uid_note}: "
                    "RLIMIT_NPROC is not enforced for uid 0 and file permissions do not stop it")
@@ -1358,6 +1359,8 @@ class IsolatedSubmission:
             emsg = _one_line(reply.get("message", ""), 300)
             text = f"{etype}: {emsg}" if emsg else etype
             if is_import and etype in ("SyntaxError", "IndentationError", "TabError"):
+                if where and text.endswith(where.strip()):  # str(SyntaxError) names the place already
+                    where = ""
                 msg = f"{self._main} could not be compiled: {text}{where}"
             else:
                 msg = f"{label} raised {text}{where}"

@@ -95,3 +95,15 @@ def gradescope_results(record: dict, execution_time: float) -> dict:
         "stdout_visibility": "hidden",
         "tests": tests,
     }
+
+
+def gradescope_failure(message: str, execution_time: float) -> dict:
+    """Gradescope's ``results.json`` when the submission could not be graded at all (no tests)."""
+    return {
+        "score": 0.0,
+        "execution_time": round(execution_time, 3),
+        "output": f"The submission could not be graded: {message}",
+        "visibility": "visible",
+        "stdout_visibility": "hidden",
+        "tests": [],
+    }
