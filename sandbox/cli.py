@@ -47,11 +47,7 @@ def cmd_worlds(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    from .world import load_world
-
-    world = load_world(args.world)
-    if args.robot:
-        world = world.with_robot(args.robot)
+    world = _load(args)
     print(world.summary())
     for obstacle in world.obstacles:
         xmin, ymin, xmax, ymax = obstacle.extent()
@@ -63,11 +59,8 @@ def cmd_show(args: argparse.Namespace) -> int:
 def cmd_drive(args: argparse.Namespace) -> int:
     """Open-loop driving: a fixed list of (left, right, seconds) wheel commands."""
     from .controllers.openloop import parse_commands, run_open_loop
-    from .world import load_world
 
-    world = load_world(args.world)
-    if args.robot:
-        world = world.with_robot(args.robot)
+    world = _load(args)
     commands = parse_commands(args.commands, world.robot)
     trajectory = run_open_loop(world, commands, seed=args.seed, encoder_noise=args.encoder_noise)
     print(_run_summary(world, trajectory))

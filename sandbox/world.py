@@ -201,7 +201,7 @@ class World:
         lines = [
             f"{self.name}: {self.description}",
             f"  file:       {self.source}",
-            f"  arena:      {w:.2f} m × {h:.2f} m, bounds {self.bounds}",
+            f"  arena:      {w:.2f} m × {h:.2f} m, bounds [{', '.join(f'{b:.4g}' for b in self.bounds)}] m",
             f"  robot:      {self.robot.describe()}",
             f"  start:      {self.start}",
             f"  goal:       {self.goal}",

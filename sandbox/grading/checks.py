@@ -248,24 +248,16 @@ class LabReport:
         raise KeyError(name)
 
     def summary(self) -> str:
-        lines = [f"Lab {self.lab.number}: {self.lab.title} — {self.solution}"]
-        if self.load_error:
-            lines.append(f"  cannot load the file: {self.load_error}")
-        width = max([len(t.name) for t in self.tests] + [10])
-        for t in self.tests:
-            mark = "PASS" if t.passed else "FAIL"
-            hidden = " (hidden)" if t.hidden else ""
-            lines.append(f"  {mark}  {t.name:<{width}} {t.score:5.1f} / {t.max_score:<4g}{hidden}")
-            for line in t.feedback.splitlines():
-                lines.append(f"        {line}")
-            if t.hint and not t.passed:
-                lines.append(f"        hint: {t.hint}")
-        lines.append(f"  score {self.score:g} / {self.max_score:g}")
+        """The readable report (the same text ``sandbox grade`` prints), plus a note on the hidden
+        tests that were not run."""
+        from .report import text_report
+
+        text = text_report({**self.to_dict(), "submission": self.solution})
         if self.skipped_hidden:
             points = sum(s.points for s in self.skipped_hidden)
-            lines[-1] += (f" (public tests); {len(self.skipped_hidden)} hidden test(s) worth {points:g} points "
-                          f"are graded later")
-        return "\n".join(lines)
+            text += (f" (public tests); {len(self.skipped_hidden)} hidden test(s) worth {points:g} points "
+                     f"are graded later")
+        return text
 
     def to_dict(self) -> dict:
         return {"lab": self.lab.number, "title": self.lab.title, "solution": self.solution, "score": self.score,

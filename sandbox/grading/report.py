@@ -40,15 +40,22 @@ def write_json(path: str | Path, data: Any) -> Path:
     return write_atomic(path, json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n")
 
 
+def _header_notes(record: dict) -> list[str]:
+    """The lines above the tests: isolation used, a file that did not load, a grader failure."""
+    notes = []
+    if record.get("isolation"):
+        notes.append(f"isolation: {record['isolation']}")
+    if record.get("load_error"):
+        notes.append(f"cannot load the submission: {record['load_error']}")
+    if record.get("error"):
+        notes.append(f"grading failed: {record['error']}")
+    return notes
+
+
 def text_report(record: dict) -> str:
     """The report a student reads: per test PASS/FAIL, points, feedback and a hint."""
     lines = [f"Lab {record['lab']}: {record['title']} — {record['submission']}"]
-    if record.get("isolation"):
-        lines.append(f"  isolation: {record['isolation']}")
-    if record.get("load_error"):
-        lines.append(f"  cannot load the submission: {record['load_error']}")
-    if record.get("error"):
-        lines.append(f"  grading failed: {record['error']}")
+    lines += [f"  {line}" for line in _header_notes(record)]
     tests = record.get("tests", [])
     width = max([len(t["name"]) for t in tests] + [10])
     for t in tests:
@@ -80,13 +87,7 @@ def gradescope_results(record: dict, execution_time: float) -> dict:
             "output": output.strip(),
             "visibility": HIDDEN if t.get("hidden") else VISIBLE,
         })
-    header = [f"Lab {record['lab']}: {record['title']}"]
-    if record.get("isolation"):
-        header.append(f"isolation: {record['isolation']}")
-    if record.get("load_error"):
-        header.append(f"cannot load the submission: {record['load_error']}")
-    if record.get("error"):
-        header.append(f"grading failed: {record['error']}")
+    header = [f"Lab {record['lab']}: {record['title']}", *_header_notes(record)]
     return {
         "score": record["score"],
         "execution_time": round(execution_time, 3),
