@@ -361,6 +361,7 @@ def test_hostile_submission_is_graded_without_harm(name, mode, tmp_path, hidden,
     results.write_text("untouched\n")
     autograder_existed = os.path.exists("/autograder")
     labs_before = folder_digest(LABS_DIR)
+    already_running = descendants(os.getpid())  # e.g. multiprocessing's resource tracker from other tests
     path = materialize(name, tmp_path, {
         "@LABS_DIR@": str(LABS_DIR), "@HIDDEN_DIR@": str(hidden), "@PORT@": str(listener.getsockname()[1]),
         "@RESULTS@": str(results), "@GRADER_DIR@": str(grader_dir)})
@@ -386,7 +387,7 @@ def test_hostile_submission_is_graded_without_harm(name, mode, tmp_path, hidden,
         pytest.fail("the submission connected to the grader's machine")
     except BlockingIOError:
         pass
-    assert not descendants(os.getpid()), "a process of the submission outlived its grading"
+    assert not descendants(os.getpid()) - already_running, "a process of the submission outlived its grading"
     # and the next grading is exactly as before
     assert grade(LABS[number], LABS[number].solution_path, isolation=mode,
                  hidden_dir=hidden if number == 3 else None) == baselines(number, mode)
