@@ -2,7 +2,7 @@
 
 (a) The lab-3 reference graded by ``grade_submission`` (isolation included, no figures or videos)
     on ten closed-loop courses: the lab's five public poses and five of its hidden random poses
-    (a copy of the lab spec with ``random100`` cut to five runs, in a temporary folder). Prints
+    (a copy of the lab spec with ``random30`` cut to five runs, in a temporary folder). Prints
     the wall time (first grading, then the median of the repeats), the isolation mode, the cost
     per run and runs/s, the submission's share (start-up, calls, time waiting for it) and the
     same checks run in-process for comparison.
@@ -53,7 +53,7 @@ def ten_course_lab(folder: Path) -> Path:
                       spec.read_text(encoding="utf-8"))
     if n != 1:
         raise SystemExit(f"{spec}: could not cut the random poses (the spec changed?)")
-    spec.write_text(text.replace("100 random start/goal pairs", f"{RANDOM_RUNS} random start/goal pairs"),
+    spec.write_text(text.replace("30 random start/goal pairs", f"{RANDOM_RUNS} random start/goal pairs"),
                     encoding="utf-8")
     return target
 

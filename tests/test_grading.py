@@ -89,7 +89,7 @@ def small_lab3(random_runs: int = 2) -> Lab:
     """Lab 3 with its 100 hidden random poses cut to ``random_runs`` (the hidden test stays)."""
     lab = load_lab(3)
     sets = dict(lab.course_sets)
-    sets["random100"] = dataclasses.replace(sets["random100"], runs=sets["random100"].runs[:random_runs])
+    sets["random30"] = dataclasses.replace(sets["random30"], runs=sets["random30"].runs[:random_runs])
     return dataclasses.replace(lab, course_sets=types.MappingProxyType(sets))
 
 
@@ -172,7 +172,7 @@ def graded_once(lab: int, path: Path, **kw) -> dict:
 
 @pytest.mark.parametrize("number", [1, 2, 3, 4])
 def test_reference_gets_full_marks_in_isolation(number):
-    lab = load_lab(number)  # the full spec, lab 3's 100 random poses included
+    lab = load_lab(number)  # the full spec, lab 3's 30 random poses included
     record = grade(number, lab.solution_path)
     assert record["load_error"] is None and record["passed"], text_report(record)
     assert record["score"] == record["max_score"] == lab.points == 100

@@ -111,8 +111,8 @@ def test_unknown_lab_is_a_lab_error():
 
 def test_random_courses_are_seeded_and_inside_the_arena():
     lab = load_lab(3)
-    runs = lab.course_set("random100").runs
-    assert len(runs) == 100 and load_lab(3).course_set("random100").runs == runs
+    runs = lab.course_set("random30").runs
+    assert len(runs) == 30 and load_lab(3).course_set("random30").runs == runs
     for course in runs:
         for pose in (course.start, course.goal):
             assert 0.2 <= pose.x <= 1.8 and 0.2 <= pose.y <= 1.8 and -math.pi < pose.theta <= math.pi
@@ -157,7 +157,7 @@ def test_hidden_dir_adds_hidden_tests(tmp_path):
     assert lab.test("extra_pose").hidden and lab.points == 105 and "extra" in lab.course_sets
     public = run_checks(3, load_lab(3).solution_path, hidden_dir=tmp_path)
     assert "extra_pose" in {s.name for s in public.skipped_hidden}
-    only_extra = dataclasses.replace(lab, tests=(lab.test("extra_pose"),))  # skip the 100 random poses
+    only_extra = dataclasses.replace(lab, tests=(lab.test("extra_pose"),))  # skip the 30 random poses
     report = run_checks(only_extra, lab.solution_path, include_hidden=True)
     assert report.result("extra_pose").passed and report.max_score == 5
 
