@@ -198,7 +198,9 @@ def _run_summary(world, trajectory) -> str:
         f"{world.name}: {trajectory.duration:.2f} s simulated, {len(trajectory)} control ticks "
         f"({trajectory.meta.get('control_hz')} Hz control, {trajectory.meta.get('physics_hz')} Hz physics)",
         f"  final pose       {trajectory.final_pose}   goal {world.goal}",
-        f"  goal error       ρ = {rho * 1000:.1f} mm, α = {alpha:+.3f} rad, η = {eta:+.3f} rad",
+        f"  goal error       ρ = {rho * 1000:.1f} mm, "
+        + (f"α = {alpha:+.3f} rad, " if rho > world.settings.position_tolerance else "")  # α means little at the goal
+        + f"η = {eta:+.3f} rad",
         f"  path driven      {trajectory.path_length:.3f} m",
         f"  collisions       {trajectory.collision_count} ({len(trajectory.contacts)} contact records)",
         f"  wheel saturation {trajectory.saturation_time():.2f} s with a request beyond the limit",
