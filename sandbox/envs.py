@@ -151,8 +151,9 @@ def _frame_renderer_class():
 def render_frame(world: World, trajectory: Trajectory, size: tuple[int, int] = (480, 360)) -> np.ndarray:
     """The last row of ``trajectory`` drawn over ``world``: an (H, W, 3) uint8 image.
 
-    Uses :class:`sandbox.render.FrameRenderer`; while that is not importable, a plain raster
-    of the arena, the obstacles, the goal and the robot.
+    Uses a new :class:`sandbox.render.FrameRenderer` per call (the environments' ``render()``
+    keeps one instead); while that is not importable, a plain raster of the arena, the
+    obstacles, the goal and the robot.
     """
     renderer_class = _frame_renderer_class()
     if renderer_class is None:
@@ -307,6 +308,7 @@ class _SandboxEnv(gym.Env):
         self._odometry: Odometry | None = None
         self._field: DistanceField | None = None
         self._field_key: tuple | None = None
+        self._renderer = None  # the FrameRenderer of render(), made on its first call
 
     # --- what the subclasses choose ------------------------------------------------------------
 
@@ -390,10 +392,21 @@ class _SandboxEnv(gym.Env):
         if self._sim is None:
             raise RuntimeError("call reset() before render()")
         meta = {"robot": self.robot.name, "goal": list(self._episode_world.goal), "env": type(self).__name__}
-        return render_frame(self._episode_world, self._sim.trajectory(meta), self.render_size)
+        trajectory = self._sim.trajectory(meta)
+        if self._renderer is None:
+            renderer_class = _frame_renderer_class()
+            if renderer_class is None:
+                return _plain_frame(self._episode_world, trajectory, self.render_size)
+            self._renderer = renderer_class(self._episode_world, trajectory, size=self.render_size)
+        else:  # the same renderer all along: its glyph atlas, background and trail so far are kept
+            self._renderer.set_trajectory(trajectory, world=self._episode_world)
+        return np.ascontiguousarray(self._renderer.frame(len(trajectory) - 1), dtype=np.uint8)
 
     def close(self):
         self._sim = None
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     # --- helpers -----------------------------------------------------------------------------
 
@@ -406,6 +419,12 @@ class _SandboxEnv(gym.Env):
     def episode_world(self) -> World | None:
         """The world of the current episode: the environment's world with this episode's start and goal."""
         return self._episode_world
+
+    @property
+    def renderer(self):
+        """The :class:`sandbox.render.FrameRenderer` that ``render()`` draws with, one for the
+        environment's life (None before the first ``render()`` and after ``close()``)."""
+        return self._renderer
 
     def _route_length(self, pose: Pose) -> float:
         if self._field is not None and self.distance == "geodesic":

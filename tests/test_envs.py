@@ -287,6 +287,50 @@ def test_render_rgb_array(env_id):
     assert frame.std() > 0  # not a blank image
 
 
+def test_render_keeps_one_renderer_that_follows_the_live_run():
+    """Consecutive render() calls update one FrameRenderer (no new atlas or background per call);
+    the frame shows the robot at its current pose and equals a fresh renderer's, through a
+    contact (a legend entry appears) and into a new episode (another start and goal)."""
+    from sandbox.render import FrameRenderer
+    from sandbox.render.frame import COLORS
+
+    robot_rgb = np.array([int(COLORS["robot"][i:i + 2], 16) for i in (1, 3, 5)])
+    env = GoToPoseEnv(render_mode="rgb_array", render_size=(480, 360))
+    env.reset(seed=0, options={"start": (0.3, 1.0, math.pi), "goal": (1.5, 1.5, 0.0)})  # facing the x = 0 wall
+    assert env.renderer is None
+    env.render()
+    renderer = env.renderer
+    assert isinstance(renderer, FrameRenderer)
+    start_px = np.round(renderer.project((0.3, 1.0))).astype(int)
+    for k in range(60):
+        env.step((6.0, 6.0) if k < 45 else (6.0, -6.0))
+        frame = env.render()
+        assert env.renderer is renderer
+        if k in (0, 20, 44, 59):
+            trajectory = renderer.trajectory
+            assert len(trajectory) == k + 2
+            pose = env.simulation.true_pose
+            assert np.allclose(trajectory.pose[-1, :2], (pose.x, pose.y))
+            col, row = np.round(renderer.project((pose.x, pose.y))).astype(int)
+            assert np.abs(frame[row, col].astype(int) - robot_rgb).sum() < 40, f"step {k}: {frame[row, col]}"
+            if k:  # it has left the start
+                assert np.abs(frame[start_px[1], start_px[0]].astype(int) - robot_rgb).sum() > 40
+            fresh = FrameRenderer(env.episode_world, trajectory, size=(480, 360))
+            assert np.array_equal(frame, fresh.frame(len(trajectory) - 1)), f"step {k}"
+            fresh.close()
+    assert len(renderer.trajectory.contacts) > 0  # it did hit the wall
+
+    env.reset(seed=1)
+    for _ in range(5):
+        env.step((3.0, 4.0))
+    frame = env.render()
+    assert env.renderer is renderer and renderer.world is env.episode_world
+    fresh = FrameRenderer(env.episode_world, renderer.trajectory, size=(480, 360))
+    assert np.array_equal(frame, fresh.frame(-1))
+    env.close()
+    assert env.renderer is None
+
+
 def test_plain_fallback_frame():
     env = GoToPoseEnv(render_mode="rgb_array")
     env.reset(seed=0)

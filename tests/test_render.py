@@ -212,6 +212,66 @@ def test_bad_inputs_are_refused(cluttered, run, renderer):
         FrameRenderer(cluttered, empty)
 
 
+def _as_recorded(trajectory: Trajectory, n: int) -> Trajectory:
+    """The record of a live run after ``n`` rows, as Simulation.trajectory() gives it: the last
+    row is the current state, without a command, target or estimate yet."""
+    from dataclasses import fields
+
+    cols = {f.name: np.array(getattr(trajectory, f.name)[:n]) for f in fields(trajectory)
+            if f.name not in ("contacts", "meta")}
+    cols["requested"][-1] = cols["saturated"][-1] = 0
+    cols["target"][-1] = cols["estimate"][-1] = math.nan
+    contacts = trajectory.contacts[trajectory.contacts[:, 0] <= trajectory.t[n - 1]]
+    return Trajectory(contacts=contacts, meta=trajectory.meta, **cols)
+
+
+@pytest.mark.parametrize("world_name", ["cluttered", "push"])
+def test_set_trajectory_gives_the_frames_of_a_fresh_renderer(world_name):
+    """One renderer kept through a growing run (legend entries appearing on the way), a shorter
+    run, a run changed halfway and another start and goal: every frame, RGB and I420, is the one
+    a new renderer gives, and the glyph atlas is built once."""
+    from dataclasses import replace
+
+    from sandbox.render import FrameRenderer
+
+    world = load_world(world_name)
+    points = [(0.3, 0.9), (0.75, 0.75)] if world_name == "cluttered" else [(1.3, 0.5)]
+    full = synthetic_run(world, points, duration=3.0, box_push=0.05 if world_name == "push" else 0.0)
+    options = dict(size=(480, 360), chunk_rows=4)
+    live = FrameRenderer(world, _as_recorded(full, 1), **options)
+    atlas = live.atlas
+
+    def check(trajectory, world=world, probes=()):
+        fresh = FrameRenderer(world, trajectory, **options)
+        for at in (len(trajectory) - 1, *probes):
+            assert np.array_equal(live.frame(at), fresh.frame(at)), f"{len(trajectory)} rows, at {at}"
+            assert np.array_equal(live.frame_yuv420(at), fresh.frame_yuv420(at)), f"{len(trajectory)} rows, at {at}"
+        fresh.close()
+
+    for n in range(2, len(full) + 1):
+        live.set_trajectory(_as_recorded(full, n))
+        live.frame_yuv420(n - 1)
+        if n in (2, 6, 12, 33, len(full)):  # the first target, slip, contact; chunks in between
+            check(live.trajectory, probes=(0.4, n // 2))
+    shorter = _as_recorded(full, 30)
+    live.set_trajectory(shorter)
+    check(shorter, probes=(1.0,))
+    live.set_trajectory(full)
+    live.frame(-1)
+    later = np.arange(len(full))[:, None] >= 20
+    moved = replace(full, pose=full.pose + np.where(later, (0.02, 0.03, 0.0), 0.0))  # the contacts move too
+    live.set_trajectory(moved)
+    check(moved, probes=(0.5, 2.0))
+    retargeted = replace(moved, target=np.where(later, (world.goal.x, world.goal.y, math.nan), moved.target))
+    live.set_trajectory(retargeted)  # the same poses, driving to the goal instead of the waypoint
+    check(retargeted, probes=(1.2,))
+    elsewhere = replace(world, start=Pose(world.start.x + 0.05, world.start.y, 0.3))
+    live.set_trajectory(full, elsewhere)
+    assert live.world is elsewhere
+    check(full, elsewhere)
+    assert live.atlas is atlas
+
+
 # --- videos --------------------------------------------------------------------------------------
 
 

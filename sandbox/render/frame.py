@@ -7,17 +7,24 @@ estimate, robot) as paths straight onto the Agg renderer, and writes the readout
 a pre-rendered glyph atlas into the pixel buffer, so no per-frame ``Artist`` or ``Text`` is
 laid out. The trail already driven is baked into the cached background in chunks of rows, so
 its cost does not grow with time. For video, :meth:`FrameRenderer.frame_yuv420` converts only
-the regions that changed to I420, against a cached I420 copy of the background.
+the regions that changed to I420, against a cached I420 copy of the background. For a live run
+(an environment's ``render()``), :meth:`FrameRenderer.set_trajectory` shows the grown record
+while keeping all of that.
 
 Everything uses :class:`matplotlib.figure.Figure` with ``FigureCanvasAgg`` (never pyplot),
 so it works headless and never touches the global backend. Output is deterministic: the
 same world, trajectory and options give bit-identical frames, in any order of access.
+
+The parts live in private modules, one job each: :mod:`._style` (palette, font, units),
+:mod:`._layout` (where the arena and the panel go), :mod:`._samples` (a run at any time),
+:mod:`._glyphs` (the glyph atlas), :mod:`._panel` (the readout panel), :mod:`._pens` (paths
+straight onto the Agg renderer) and :mod:`._yuv` (RGBA → I420). This module holds the renderer
+and the drawing and run helpers the other renderers share, and re-exports the names above.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
@@ -25,6 +32,14 @@ import numpy as np
 from ..geometry import Pose
 from ..kinematics import pose_errors
 from ..robots import Robot, get_robot
+from ._glyphs import ATLAS_CHARS, GlyphAtlas
+from ._layout import COLUMN_CHARS, Layout, compute_layout, figure_rect
+from ._panel import ReadoutPanel, legend_entries, readout_values
+from ._pens import Pen, bbox, closed, polygon_codes, segment_codes
+from ._samples import RunSamples
+from ._style import COLORS, DPI, MONO, MONO_ADVANCE, PT, px_to_pt, ui_scale
+from ._style import rgba as _rgba
+from ._yuv import convert_rect, merge_rects, rgba_to_i420
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -32,52 +47,12 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..trajectory import Trajectory
     from ..world import Obstacle, World
 
-DPI = 100
-PT = 72.0 / DPI  # points per pixel at DPI
-MONO = "DejaVu Sans Mono"  # ships with matplotlib; advance 1233/2048 em
-MONO_ADVANCE = 1233 / 2048
-
-# Colours chosen to stay apart for common colour-vision deficiencies and to survive
-# yuv420p chroma subsampling and GIF palettes.
-COLORS: dict[str, str] = {
-    "figure": "#ffffff",
-    "panel": "#f3f4f6",
-    "floor": "#fbfaf6",
-    "grid": "#ebe9e2",
-    "wall": "#2b2f33",
-    "obstacle": "#5f6b75",
-    "obstacle_edge": "#3a424a",
-    "box": "#d9a441",
-    "box_edge": "#7d5a12",
-    "start": "#2a9d5c",
-    "goal": "#c2185b",
-    "path": "#7b61ff",
-    "waypoint": "#7b61ff",
-    "current": "#00a6a6",
-    "target": "#00a6a6",
-    "trail": "#1f6fb4",
-    "slip": "#ff9e1b",
-    "robot": "#e8590c",
-    "robot_edge": "#1d1d1d",
-    "wheel": "#1d1d1d",
-    "heading": "#ffffff",
-    "bump": "#d00000",
-    "contact": "#d00000",
-    "estimate": "#555555",
-    "text": "#1d1d1d",
-    "muted": "#6b7280",
-    "warn": "#c62828",
-    "ok": "#2a9d5c",
-    "track": "#dcdfe4",
-    "bar": "#1f6fb4",
-}
-
-
-def _rgba(color: str) -> np.ndarray:
-    from matplotlib.colors import to_rgba
-
-    return np.round(np.array(to_rgba(color)) * 255).astype(np.uint8)
-
+__all__ = [
+    "ATLAS_CHARS", "COLORS", "COLUMN_CHARS", "DPI", "MONO", "MONO_ADVANCE", "PT", "FrameRenderer", "GlyphAtlas",
+    "Layout", "RunSamples", "box_vertices", "compute_layout", "contact_points", "current_waypoints",
+    "draw_plan", "draw_pose_marker", "draw_world", "error_series", "obstacle_patch", "reference_poses",
+    "rgba_to_i420", "run_plan", "run_robot",
+]
 
 # --- reusable drawing on any Axes ----------------------------------------------------------------
 
@@ -228,33 +203,42 @@ def error_series(world: "World", trajectory: "Trajectory") -> np.ndarray:
     return out
 
 
+
 def current_waypoints(trajectory: "Trajectory", waypoints: np.ndarray, goal: Pose, reach: float) -> np.ndarray:
     """Per row, the index of the waypoint being driven to (len(waypoints) = the goal).
 
     A finite ``target`` that lies on a waypoint (within 1 mm) names it; otherwise the first
     waypoint, in order, that the robot has not yet come within ``reach`` [m] of.
     """
+    return _waypoint_progress(trajectory, waypoints, goal, reach)[0]
+
+
+def _waypoint_progress(trajectory: "Trajectory", waypoints: np.ndarray, goal: Pose, reach: float,
+                       first: int = 0, reached: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`current_waypoints` for rows ``first`` on, ``reached`` waypoints having been
+    reached before; also returns, per row, how many have been reached by then (to go on from)."""
     n, k = len(trajectory), len(waypoints)
-    out = np.full(n, k, dtype=int)
-    j = 0
+    out = np.full(n - first, k, dtype=int)
+    done = np.empty(n - first, dtype=int)
+    j = reached
     xy = waypoints[:, :2] if k else np.zeros((0, 2))
-    for row in range(n):
+    for row in range(first, n):
         px, py = trajectory.pose[row, 0], trajectory.pose[row, 1]
         while j < k and math.hypot(xy[j, 0] - px, xy[j, 1] - py) < reach:
             j += 1
+        done[row - first] = j
         target = trajectory.target[row]
         if k and np.isfinite(target[:2]).all():
             d = np.hypot(xy[:, 0] - target[0], xy[:, 1] - target[1])
             best = int(np.argmin(d))
             if d[best] < 1e-3:
-                out[row] = best
+                out[row - first] = best
                 continue
             if math.hypot(target[0] - goal.x, target[1] - goal.y) < 1e-3:
-                out[row] = k
+                out[row - first] = k
                 continue
-        out[row] = j
-    return out
-
+        out[row - first] = j
+    return out, done
 
 def _nearest_on_polygon(vertices: np.ndarray, p: np.ndarray) -> np.ndarray:
     best, best_d = vertices[0], math.inf
@@ -271,7 +255,10 @@ def _nearest_on_polygon(vertices: np.ndarray, p: np.ndarray) -> np.ndarray:
 def contact_points(world: "World", trajectory: "Trajectory", samples: "RunSamples") -> np.ndarray:
     """Where each contact happened (M×2 [m]): the point of the obstacle (or arena wall)
     nearest the robot at the contact time; the robot centre if the obstacle is unknown."""
-    contacts = np.asarray(trajectory.contacts, dtype=float).reshape(-1, 3)
+    return _contact_points(world, np.asarray(trajectory.contacts, dtype=float).reshape(-1, 3), samples)
+
+
+def _contact_points(world: "World", contacts: np.ndarray, samples: "RunSamples") -> np.ndarray:
     out = np.empty((len(contacts), 2))
     movable = [i for i, o in enumerate(world.obstacles) if o.movable]
     xmin, ymin, xmax, ymax = world.bounds
@@ -298,309 +285,7 @@ def contact_points(world: "World", trajectory: "Trajectory", samples: "RunSample
     return out
 
 
-class RunSamples:
-    """A trajectory sampled at any time: poses interpolated between rows, commands held.
-
-    Row k's command applies during [t_k, t_{k+1}); before t_0 the first row holds, after the
-    last row the last one does.
-    """
-
-    def __init__(self, world: "World", trajectory: "Trajectory"):
-        if len(trajectory) == 0:
-            raise ValueError("cannot render an empty trajectory (no rows)")
-        self.t = np.asarray(trajectory.t, dtype=float)
-        self.pose = np.asarray(trajectory.pose, dtype=float)
-        self.estimate = np.asarray(trajectory.estimate, dtype=float).reshape(-1, 3)
-        n_movable = sum(o.movable for o in world.obstacles)
-        boxes = np.asarray(trajectory.boxes, dtype=float)
-        self.has_boxes = n_movable > 0 and boxes.shape == (len(self.t), n_movable, 3)
-        self.boxes = boxes if self.has_boxes else None
-        self.box_sizes = [o.size for o in world.obstacles if o.movable]
-        self.initial_boxes = np.array([(o.center[0], o.center[1], o.angle) for o in world.obstacles if o.movable],
-                                      dtype=float).reshape(-1, 3)
-
-    @property
-    def start(self) -> float:
-        return float(self.t[0])
-
-    @property
-    def end(self) -> float:
-        return float(self.t[-1])
-
-    def row_at(self, time: float) -> int:
-        """The row whose command is in force at ``time`` [s]."""
-        k = int(np.searchsorted(self.t, time, side="right")) - 1
-        return min(max(k, 0), len(self.t) - 1)
-
-    def _lerp(self, values: np.ndarray, time: float) -> np.ndarray:
-        k = self.row_at(time)
-        if k + 1 >= len(self.t) or time <= self.t[k]:
-            return values[k].copy()
-        f = (time - self.t[k]) / (self.t[k + 1] - self.t[k])
-        a, b = values[k], values[k + 1]
-        out = a + f * (b - a)
-        turn = np.mod(b[..., 2] - a[..., 2] + math.pi, 2 * math.pi) - math.pi  # shortest way round
-        out[..., 2] = a[..., 2] + f * turn
-        return out
-
-    def pose_at(self, time: float) -> np.ndarray:
-        """(x [m], y [m], θ [rad]) at ``time`` [s], interpolated along the shortest turn."""
-        return self._lerp(self.pose, time)
-
-    def estimate_at(self, time: float) -> np.ndarray:
-        return self._lerp(self.estimate, time)
-
-    def boxes_at(self, time: float) -> np.ndarray:
-        """B×3 box poses at ``time`` [s] (their world-file poses if the run did not record boxes)."""
-        if self.boxes is None:
-            return self.initial_boxes
-        return self._lerp(self.boxes, time)
-
-
-# --- the glyph atlas -----------------------------------------------------------------------------
-
-ATLAS_CHARS = "".join(chr(c) for c in range(32, 127)) + "ραηθω→—°·±≤×●"
-
-
-class GlyphAtlas:
-    """Monospace glyphs pre-rendered once per colour on an opaque background, pasted as tiles.
-
-    Writing a string is one fancy-index and one reshape: about 20 µs, against 1–2 ms for a
-    matplotlib ``Text`` per frame.
-    """
-
-    def __init__(self, cell: tuple[int, int], font_px: float, baseline: int, colors: Sequence[str],
-                 background: str, weight: str = "normal"):
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        self.cell_w, self.cell_h = cell
-        self.index = {c: i for i, c in enumerate(ATLAS_CHARS)}
-        n = len(ATLAS_CHARS)
-        w, h = n * self.cell_w, self.cell_h
-        tiles = []
-        for color in colors:
-            fig = Figure(figsize=((w + 1e-3) / DPI, (h + 1e-3) / DPI), dpi=DPI, facecolor=background)
-            canvas = FigureCanvasAgg(fig)
-            for i, ch in enumerate(ATLAS_CHARS):
-                fig.text(i * self.cell_w, baseline, ch, transform=None, fontfamily=MONO, fontsize=font_px * PT,
-                         color=color, ha="left", va="baseline", fontweight=weight)
-            canvas.draw()
-            img = np.asarray(canvas.buffer_rgba())[:h, :w].copy()
-            tiles.append(img.reshape(h, n, self.cell_w, 4).transpose(1, 0, 2, 3).copy())
-        self.tiles = np.stack(tiles)  # colours × chars × h × w × 4
-        self.colors = {c: i for i, c in enumerate(colors)}
-
-    def put(self, buf: np.ndarray, row: int, col: int, text: str, color: str) -> None:
-        """Paste ``text`` into ``buf`` (H×W×4) with its top-left cell at pixel (row, col)."""
-        if not text:
-            return
-        idx = [self.index.get(c, self.index["?"]) for c in text]
-        tiles = self.tiles[self.colors[color], idx]  # n × h × w × 4
-        n = len(idx)
-        block = tiles.transpose(1, 0, 2, 3).reshape(self.cell_h, n * self.cell_w, 4)
-        h = min(self.cell_h, buf.shape[0] - row)
-        w = min(block.shape[1], buf.shape[1] - col)
-        if h > 0 and w > 0:
-            buf[row:row + h, col:col + w] = block[:h, :w]
-
-
-# --- layout --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Layout:
-    """Pixel geometry of a frame (display pixels, origin bottom-left, as matplotlib's)."""
-
-    width: int
-    height: int
-    world_rect: tuple[int, int, int, int]  # x0, y0, w, h
-    panel: str  # "side", "bottom" or "none"
-    panel_rect: tuple[int, int, int, int]
-    scale: float  # px per metre
-    xlim: tuple[float, float]
-    ylim: tuple[float, float]
-    cell: tuple[int, int]  # glyph cell w, h [px]
-    font_px: float
-    columns: int  # readout columns of the panel
-    column_chars: int
-
-
-COLUMN_CHARS = 23
-
-
-def compute_layout(world: "World", size: tuple[int, int], readout: bool | None) -> Layout:
-    """Fit the arena and (if wanted) a readout panel, at the side or below, whichever leaves the
-    arena larger. ``readout=None`` shows it from 480×360 up."""
-    width, height = int(size[0]), int(size[1])
-    if width < 16 or height < 16:
-        raise ValueError(f"expected a frame size of at least 16×16 pixels, got {width}×{height}")
-    ui = min(width / 800.0, height / 600.0)
-    if readout is None:
-        readout = width >= 480 and height >= 360
-    adv = max(5, int(round(8 * ui)))
-    font_px = adv / MONO_ADVANCE
-    cell = (adv, int(round(font_px * 1.42)))
-    pad = max(4, int(round(8 * ui)))
-    col_w = COLUMN_CHARS * adv + 2 * pad
-    ww, wh = world.size
-    margin = max(3, int(round(6 * ui)))
-
-    def fit(area_w: int, area_h: int) -> float:
-        return min((area_w - 2 * margin) / ww, (area_h - 2 * margin) / wh)
-
-    options = [("none", fit(width, height), (0, 0, 0, 0), 1)]
-    if readout:
-        options = []
-        if width - col_w >= 64:
-            options.append(("side", fit(width - col_w, height), (width - col_w, 0, col_w, height), 1))
-        ncols = max(1, min(3, width // col_w))
-        panel_h = 10 * cell[1] + 2 * pad  # the longest column: the legend, up to ten entries
-        if height - panel_h >= 64:
-            options.append(("bottom", fit(width, height - panel_h), (0, 0, width, panel_h), ncols))
-        if not options:
-            options = [("none", fit(width, height), (0, 0, 0, 0), 1)]
-    panel, scale, panel_rect, columns = max(options, key=lambda o: o[1])
-    if panel == "side":
-        area = (0, 0, width - panel_rect[2], height)
-    elif panel == "bottom":
-        area = (0, panel_rect[3], width, height - panel_rect[3])
-    else:
-        area = (0, 0, width, height)
-    xmin, ymin, xmax, ymax = world.bounds
-    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
-    half_w, half_h = area[2] / scale / 2, area[3] / scale / 2
-    return Layout(width, height, area, panel, panel_rect, scale, (cx - half_w, cx + half_w),
-                  (cy - half_h, cy + half_h), cell, font_px, columns, COLUMN_CHARS)
-
-
-# --- drawing straight onto the Agg renderer ------------------------------------------------------
-#
-# ``Artist.draw`` costs 50–200 µs of Python per artist and frame; the Agg ``draw_path`` under it
-# 20–30 µs. Moving things are therefore drawn as paths in pixel coordinates with a few
-# pre-configured graphics contexts ("pens"), under the same clip rectangle as the axes.
-
-
-class _Pen:
-    """One stroke/fill style: an Agg graphics context plus a face colour (None = no fill)."""
-
-    def __init__(self, renderer: Any, clip: Any, *, edge: str | None = None, width_px: float = 0.0,
-                 face: str | None = None, dashes_px: Sequence[float] | None = None, cap: str = "round",
-                 marks: list | None = None):
-        from matplotlib.colors import to_rgba
-        from matplotlib.transforms import IdentityTransform
-
-        gc = renderer.new_gc()
-        gc.set_antialiased(True)
-        gc.set_snap(False)  # no snapping: moving shapes must not jump by a pixel
-        gc.set_clip_rectangle(clip)
-        gc.set_linewidth(width_px * PT if edge is not None else 0.0)
-        gc.set_foreground(to_rgba(edge) if edge is not None else (0.0, 0.0, 0.0, 0.0), isRGBA=True)
-        gc.set_capstyle(cap)
-        gc.set_joinstyle("round")
-        if dashes_px:
-            gc.set_dashes(0, [d * PT for d in dashes_px])
-        self.gc, self.renderer = gc, renderer
-        self.face = to_rgba(face) if face is not None else None
-        self.identity = IdentityTransform()
-        self.pad = (width_px / 2 if edge is not None else 0.0) + 2.0  # stroke half-width + antialiasing [px]
-        self.marks = marks  # bounding boxes (x0, x1, y0, y1) [display px] of everything drawn
-
-    def draw(self, vertices: np.ndarray, codes: np.ndarray | None = None) -> None:
-        from matplotlib.path import Path
-
-        path = Path(vertices, codes)
-        path.should_simplify = False  # a longer trail must not re-simplify (re-raster) its older part
-        self.renderer.draw_path(self.gc, path, self.identity, self.face)
-        if self.marks is not None and len(vertices):
-            lo, hi = np.nanmin(vertices, axis=0), np.nanmax(vertices, axis=0)
-            self.marks.append((lo[0] - self.pad, hi[0] + self.pad, lo[1] - self.pad, hi[1] + self.pad))
-
-
-def _polygon_codes(n: int) -> np.ndarray:
-    from matplotlib.path import Path
-
-    return np.array([Path.MOVETO] + [Path.LINETO] * (n - 1) + [Path.CLOSEPOLY], dtype=np.uint8)
-
-
-def _segment_codes(pairs: int) -> np.ndarray:
-    from matplotlib.path import Path
-
-    return np.tile(np.array([Path.MOVETO, Path.LINETO], dtype=np.uint8), pairs)
-
-
-def _closed(vertices: np.ndarray) -> np.ndarray:
-    return np.vstack([vertices, vertices[:1]])
-
-
-def _bbox(pts_px: np.ndarray, pad: float) -> tuple[float, float, float, float]:
-    lo, hi = np.nanmin(pts_px, axis=0), np.nanmax(pts_px, axis=0)
-    return lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad
-
-
-def _merge(rects: list[tuple[int, int, int, int]]) -> list[tuple[int, int, int, int]]:
-    """Merge overlapping (r0, r1, c0, c1) rectangles (fewer, larger conversions)."""
-    rects = [r for r in rects if r[1] > r[0] and r[3] > r[2]]
-    merged = True
-    while merged and len(rects) > 1:
-        merged = False
-        for i in range(len(rects)):
-            for j in range(i + 1, len(rects)):
-                a, b = rects[i], rects[j]
-                if a[0] <= b[1] and b[0] <= a[1] and a[2] <= b[3] and b[2] <= a[3]:
-                    rects[i] = (min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3]))
-                    del rects[j]
-                    merged = True
-                    break
-            if merged:
-                break
-    return rects
-
-
-# BT.709, limited ("TV") range, in 14-bit fixed point: what H.264 players assume for HD video.
-_S = 14
-_KR, _KB = 0.2126, 0.0722
-_KG = 1.0 - _KR - _KB
-_CY = [round(k * 219 / 255 * (1 << _S)) for k in (_KR, _KG, _KB)]
-_CU = [round(k * 224 / 255 * (1 << _S)) for k in (-_KR / (2 * (1 - _KB)), -_KG / (2 * (1 - _KB)), 0.5)]
-_CV = [round(k * 224 / 255 * (1 << _S)) for k in (0.5, -_KG / (2 * (1 - _KR)), -_KB / (2 * (1 - _KR)))]
-
-
-def rgba_to_i420(rgba: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """RGBA (H×W×4 uint8, H and W even) → Y (H×W), U and V (H/2×W/2): BT.709 limited range,
-    chroma the mean of each 2×2 block. Alpha is ignored."""
-    r = rgba[..., 0].astype(np.int32)
-    g = rgba[..., 1].astype(np.int32)
-    b = rgba[..., 2].astype(np.int32)
-    y = (_CY[0] * r + _CY[1] * g + _CY[2] * b + ((16 << _S) + (1 << (_S - 1)))) >> _S
-    rs = r[0::2, 0::2] + r[1::2, 0::2] + r[0::2, 1::2] + r[1::2, 1::2]
-    gs = g[0::2, 0::2] + g[1::2, 0::2] + g[0::2, 1::2] + g[1::2, 1::2]
-    bs = b[0::2, 0::2] + b[1::2, 0::2] + b[0::2, 1::2] + b[1::2, 1::2]
-    offset = (128 << (_S + 2)) + (1 << (_S + 1))
-    u = (_CU[0] * rs + _CU[1] * gs + _CU[2] * bs + offset) >> (_S + 2)
-    v = (_CV[0] * rs + _CV[1] * gs + _CV[2] * bs + offset) >> (_S + 2)
-    return y.astype(np.uint8), u.astype(np.uint8), v.astype(np.uint8)
-
-
 # --- the renderer --------------------------------------------------------------------------------
-
-
-@dataclass
-class _Field:
-    key: str
-    row: int  # top pixel row in the array (origin top-left)
-    col: int  # left pixel column
-    chars: int
-
-
-@dataclass
-class _Bar:
-    key: str  # "L" or "R"
-    row0: int  # fill rows row0:row1, columns col0:col1 (array coordinates)
-    row1: int
-    col0: int
-    col1: int
-    saved: np.ndarray | None = None  # the static pixels under the bar and its tick
 
 
 class FrameRenderer:
@@ -614,28 +299,48 @@ class FrameRenderer:
     480×360 up); ``trail`` (the path driven so far, slip and contacts on it); ``estimate`` (the
     controller's pose estimate as a dashed ghost); ``chunk_rows`` (rows of trail baked into the
     cached background at a time). A renderer is not thread-safe.
+
+    :meth:`set_trajectory` swaps in another trajectory (typically the same run, grown by a few
+    rows) and keeps whatever of the cached drawing still holds.
     """
 
     def __init__(self, world: "World", trajectory: "Trajectory", size: tuple[int, int] = (800, 600), *,
                  readout: bool | None = None, trail: bool = True, estimate: bool = True, chunk_rows: int = 20):
+        samples = RunSamples(world, trajectory)
+        self._size_option, self._readout_option = size, readout
+        self.show_trail, self.show_estimate = trail, estimate
+        self.chunk_rows = max(1, int(chunk_rows))
+        self.figure = None
+        self.panel: ReadoutPanel | None = None
+        self._atlas: GlyphAtlas | None = None  # kept across rebuilds: it is the costly part
+        self._colors = {k: _rgba(v) for k, v in COLORS.items()}
+        self._build(world, trajectory, samples)
+
+    @property
+    def atlas(self) -> GlyphAtlas | None:
+        """The readout's glyph atlas (None without a readout panel)."""
+        return self.panel.atlas if self.panel is not None else None
+
+    def _build(self, world: "World", trajectory: "Trajectory", samples: RunSamples) -> None:
+        """Draw the static background of ``trajectory`` over ``world`` and reset every cache."""
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
         from matplotlib.transforms import Bbox
 
+        if self.figure is not None:
+            self.figure.clear()
         self.world, self.trajectory = world, trajectory
-        self.samples = RunSamples(world, trajectory)
+        self.samples = samples
         self.robot = run_robot(world, trajectory)
-        self.layout = lay = compute_layout(world, size, readout)
+        self.layout = lay = compute_layout(world, self._size_option, self._readout_option)
         self.size = (lay.width, lay.height)
-        self.show_trail, self.show_estimate = trail, estimate
-        self.chunk_rows = max(1, int(chunk_rows))
-        self.ui = min(lay.width / 800.0, lay.height / 600.0)
+        self.ui = ui_scale(lay.width, lay.height)
 
         self.figure = Figure(figsize=((lay.width + 1e-3) / DPI, (lay.height + 1e-3) / DPI), dpi=DPI,
                              facecolor=COLORS["panel"] if lay.panel != "none" else COLORS["figure"])
         self.canvas = FigureCanvasAgg(self.figure)
         x0, y0, w, h = lay.world_rect
-        self.figure.add_artist(self._figure_rect(lay.world_rect, COLORS["figure"], zorder=-1))
+        self.figure.add_artist(figure_rect(lay.world_rect, COLORS["figure"], zorder=-1))
         self.ax = ax = self.figure.add_axes((x0 / lay.width, y0 / lay.height, w / lay.width, h / lay.height))
         ax.set_axis_off()
 
@@ -647,46 +352,47 @@ class FrameRenderer:
         ax.set_ylim(*lay.ylim)
         ax.set_aspect("auto")  # the rectangle already has the arena's aspect, to the pixel
 
-        reach = max(self.robot.radius, world.settings.position_tolerance)
-        self.current_wp = current_waypoints(trajectory, self.waypoints, world.goal, reach)
+        self._reach = max(self.robot.radius, world.settings.position_tolerance)
+        self.current_wp, self._wp_reached = _waypoint_progress(trajectory, self.waypoints, world.goal, self._reach)
         self.contacts = np.asarray(trajectory.contacts, dtype=float).reshape(-1, 3)
-        self.contact_xy = contact_points(world, trajectory, self.samples)
+        self.contact_xy = _contact_points(world, self.contacts, samples)
         self.slip = np.asarray(trajectory.slip).reshape(-1, 2).any(axis=1)
-        self.fields: list[_Field] = []
-        self.bars: list[_Bar] = []
-        self.atlas: GlyphAtlas | None = None
-        if lay.panel != "none":
-            self._build_panel()
+        self._legend = self._legend_for(trajectory, self.path, self.waypoints, self.slip, self.contacts)
+        self.panel = None
+        if self._legend is not None:
+            self.panel = ReadoutPanel(self.figure, lay, f"{world.name} · {self.robot.name}",
+                                      self.robot.max_wheel_speed, self._legend, self._atlas)
+            self._atlas = self.panel.atlas
 
         self.canvas.draw()  # the static background: world, plan, panel labels
         self._world_bbox = Bbox.from_bounds(x0, y0, w, h)
         self._world_rows_cols = (lay.height - (y0 + h), lay.height - y0, x0, x0 + w)
         self._static = self.canvas.copy_from_bbox(self._world_bbox)
-        buf = np.asarray(self.canvas.buffer_rgba())
-        for bar in self.bars:
-            bar.saved = buf[bar.row0 - 2:bar.row1 + 2, bar.col0 - 1:bar.col1 + 1].copy()
-        self._written: dict[int, tuple[str, str]] = {}
+        if self.panel is not None:
+            self.panel.capture(np.asarray(self.canvas.buffer_rgba()))
         self._yuv: np.ndarray | None = None  # I420 of the background (world: chunk; panel: as written)
         self._yuv_out: np.ndarray | None = None
         self._chunk_key: int | None = None
         self._chunk_bg = None
-        self._colors = {k: _rgba(v) for k, v in COLORS.items()}
         m = ax.transData.get_affine().get_matrix()  # metres → display pixels (a pure scale and shift)
         self._affine = (float(m[0, 0]), float(m[0, 2]), float(m[1, 1]), float(m[1, 2]))
         self._make_pens()
+
+    def _legend_for(self, trajectory: "Trajectory", path: np.ndarray | None, waypoints: np.ndarray,
+                    slip: np.ndarray, contacts: np.ndarray) -> list | None:
+        """The panel's legend entries (None: no panel)."""
+        if self.layout.panel == "none":
+            return None
+        return legend_entries(
+            slip=bool(slip.any()), path=path is not None, waypoints=bool(len(waypoints)),
+            target=bool(np.isfinite(trajectory.target[:, :2]).any()), contacts=bool(len(contacts)),
+            estimate=bool(self.show_estimate and np.isfinite(trajectory.estimate[:, :2]).any()))
 
     # -- construction helpers
 
     def _px(self, pixels: float) -> float:
         """A size given in pixels at 800×600, as points at this frame size (never below 55 %)."""
-        return pixels * PT * max(self.ui, 0.55)
-
-    def _figure_rect(self, rect: tuple[int, int, int, int], color: str, zorder: float = 1.0):
-        """A filled rectangle in display pixels (x0, y0, w, h), origin bottom-left."""
-        from matplotlib.patches import Rectangle
-
-        return Rectangle(rect[:2], rect[2], rect[3], transform=None, facecolor=color, edgecolor="none",
-                         linewidth=0, antialiased=False, zorder=zorder)
+        return px_to_pt(pixels, self.ui)
 
     def _make_pens(self) -> None:
         renderer = self.canvas.get_renderer()
@@ -694,13 +400,13 @@ class FrameRenderer:
         k = max(self.ui, 0.55)  # pixel widths scale with the frame, but not below 55 %
         self._marks: list[tuple[float, float, float, float]] = []
 
-        def pen(**kw) -> _Pen:
+        def pen(**kw) -> Pen:
             for name in ("width_px",):
                 if name in kw:
                     kw[name] *= k
             if "dashes_px" in kw:
                 kw["dashes_px"] = [d * k for d in kw["dashes_px"]]
-            return _Pen(renderer, clip, marks=self._marks, **kw)
+            return Pen(renderer, clip, marks=self._marks, **kw)
 
         self.pen_trail = pen(edge=COLORS["trail"], width_px=2.2)
         self.pen_slip = pen(edge=COLORS["slip"], width_px=3.4)
@@ -734,128 +440,75 @@ class FrameRenderer:
             for s in (1.0, -1.0)  # left, right
         ]
         self._heading_local = np.array([(0.92 * r, 0.0), (0.2 * r, 0.38 * r), (0.2 * r, -0.38 * r)])
-        self._poly4 = _polygon_codes(4)
-        self._poly3 = _polygon_codes(3)
-
-    # -- the readout panel
-
-    def _build_panel(self) -> None:
-        lay = self.layout
-        cw, ch = lay.cell
-        pad = max(4, int(round(8 * self.ui)))
-        baseline = int(round((ch - lay.font_px) / 2 + 0.26 * lay.font_px))
-        self.atlas = GlyphAtlas(lay.cell, lay.font_px, baseline,
-                                [COLORS["text"], COLORS["warn"], COLORS["muted"], COLORS["ok"]], COLORS["panel"])
-        px0, py0, pw, ph = lay.panel_rect
-        fig = self.figure
-        if lay.panel == "side":
-            fig.add_artist(self._figure_rect((px0, py0, 1, ph), "#d1d5db"))
-        else:
-            fig.add_artist(self._figure_rect((px0, py0 + ph - 1, pw, 1), "#d1d5db"))
-
-        robot = self.robot
-        title = f"{self.world.name} · {robot.name}"
-        sections: list[list[list[tuple]]] = [[
-            [(0, title[:COLUMN_CHARS], "title")],
-            [(0, "t", "label"), (3, ("t", 10), "field")],
-            [(0, ("target", COLUMN_CHARS), "field")],
-            [(0, "ρ", "label"), (3, ("rho", 9), "field"), (13, "m", "unit")],
-            [(0, "α", "label"), (3, ("alpha", 9), "field"), (13, "rad", "unit")],
-            [(0, "η", "label"), (3, ("eta", 9), "field"), (13, "rad", "unit")],
-        ], [
-            [(0, "wheels  rad/s", "label"), (15, f"±{robot.max_wheel_speed:.2f}"[:8], "unit")],
-            [(0, "L", "label"), (2, "req", "unit"), (6, ("reqL", 6), "field"), (13, "app", "unit"),
-             (17, ("appL", 6), "field")],
-            [(0, ("L", 0), "bar")],
-            [(0, "R", "label"), (2, "req", "unit"), (6, ("reqR", 6), "field"), (13, "app", "unit"),
-             (17, ("appR", 6), "field")],
-            [(0, ("R", 0), "bar")],
-            [(0, ("status", COLUMN_CHARS), "field")],
-        ]]
-        legend = [("line", COLORS["trail"], "driven")]
-        if self.slip.any():
-            legend.append(("line", COLORS["slip"], "wheel slip"))
-        if self.path is not None:
-            legend.append(("dash", COLORS["path"], "planned path"))
-        if len(self.waypoints):
-            legend.append(("ring", COLORS["waypoint"], "waypoint"))
-            legend.append(("ring2", COLORS["current"], "current waypoint"))
-        if np.isfinite(self.trajectory.target[:, :2]).any():
-            legend.append(("plus", COLORS["target"], "controller target"))
-        if len(self.contacts):
-            legend.append(("x", COLORS["contact"], "contact"))
-        if self.show_estimate and np.isfinite(self.trajectory.estimate[:, :2]).any():
-            legend.append(("ghost", COLORS["estimate"], "pose estimate"))
-        legend += [("ring", COLORS["start"], "start"), ("ring", COLORS["goal"], "goal")]
-        sections.append([[(0, item, "legend")] for item in legend])
-
-        col_w = COLUMN_CHARS * cw
-        top = py0 + ph - pad  # display y of the top of the first line
-        placed: list[tuple[int, int, list]] = []
-        if lay.panel == "side":
-            y = top
-            for si, sec in enumerate(sections):
-                if si and y - (len(sec) + 1) * ch < py0 + pad:
-                    break  # no room: leave the legend out
-                if si:
-                    y -= ch
-                for line in sec:
-                    placed.append((px0 + pad, y - ch, line))
-                    y -= ch
-        else:
-            for ci, sec in enumerate(sections[:lay.columns]):
-                x, y = px0 + pad + ci * (col_w + 2 * pad), top
-                for line in sec:
-                    if y - ch < py0 + pad // 2:
-                        break
-                    placed.append((x, y - ch, line))
-                    y -= ch
-        for x, ybot, line in placed:
-            for offset, content, kind in line:
-                xx = x + offset * cw
-                if kind in ("label", "unit", "title"):
-                    fig.text(xx, ybot + baseline, content, transform=None, fontfamily=MONO,
-                             fontsize=lay.font_px * PT, ha="left", va="baseline",
-                             color=COLORS["muted"] if kind == "unit" else COLORS["text"],
-                             fontweight="bold" if kind == "title" else "normal")
-                elif kind == "field":
-                    key, chars = content
-                    self.fields.append(_Field(key, lay.height - (ybot + ch), xx, chars))
-                elif kind == "bar":
-                    bar_h = max(4, int(round(ch * 0.42)))
-                    b0 = ybot + (ch - bar_h) // 2
-                    x_start, x_end = xx + 2 * cw, x + col_w - cw
-                    fig.add_artist(self._figure_rect((x_start, b0, x_end - x_start, bar_h), COLORS["track"]))
-                    mid = (x_start + 1 + x_end - 1) // 2
-                    fig.add_artist(self._figure_rect((mid, b0 - 2, 1, bar_h + 4), COLORS["muted"]))
-                    self.bars.append(_Bar(content[0], lay.height - (b0 + bar_h) + 1, lay.height - b0 - 1,
-                                          x_start + 1, x_end - 1))
-                elif kind == "legend":
-                    self._legend_entry(xx, ybot, content, baseline)
-
-    def _legend_entry(self, x: int, ybot: int, item: tuple, baseline: int) -> None:
-        from matplotlib.lines import Line2D
-
-        style, color, text = item
-        lay = self.layout
-        cw, ch = lay.cell
-        px = self._px
-        yc = ybot + ch / 2
-        xs = [x + 0.3 * cw, x + 2.7 * cw]
-        if style == "line":
-            art = Line2D(xs, [yc, yc], transform=None, color=color, linewidth=px(2.4), solid_capstyle="round")
-        elif style == "dash":
-            art = Line2D(xs, [yc, yc], transform=None, color=color, linewidth=px(1.6), linestyle=(0, (4, 2.5)))
-        else:
-            marker = {"ring": "o", "ring2": "o", "plus": "+", "x": "x", "ghost": "o"}[style]
-            art = Line2D([sum(xs) / 2], [yc], transform=None, linestyle="none", marker=marker,
-                         markersize=px(8.5 if style == "ring2" else 8), markerfacecolor="none", markeredgecolor=color,
-                         markeredgewidth=px(2.2 if style in ("ring2", "x", "plus") else 1.3))
-        self.figure.add_artist(art)
-        self.figure.text(x + 4 * cw, ybot + baseline, text, transform=None, fontfamily=MONO,
-                         fontsize=lay.font_px * PT, ha="left", va="baseline", color=COLORS["text"])
+        self._poly4 = polygon_codes(4)
+        self._poly3 = polygon_codes(3)
 
     # -- public
+
+    def set_trajectory(self, trajectory: "Trajectory", world: "World | None" = None) -> None:
+        """Show ``trajectory`` (over ``world``; default: the current world) from now on.
+
+        Made for a live run that grows, such as an environment's episode: call it with each new
+        record and then :meth:`frame` (e.g. ``frame(-1)``, the latest row). The glyph atlas is
+        always kept. The static background (arena, plan, panel labels and legend) is kept unless
+        what it shows changed: another world object (a new episode's start and goal), robot or
+        plan, or a legend entry that appears (the first contact, wheel slip, controller target
+        or pose estimate); then it is drawn again. The trail already baked into the cached
+        background is kept as long as the rows it was drawn from are unchanged. Only the rows
+        that differ from the previous trajectory are processed again, so a call costs little
+        more than comparing the two records.
+
+        The frames are exactly those of ``FrameRenderer(world, trajectory, ...)`` with this
+        renderer's size and options.
+        """
+        world = self.world if world is None else world
+        samples = RunSamples(world, trajectory)
+        path, waypoints = run_plan(world, trajectory)
+        contacts = np.asarray(trajectory.contacts, dtype=float).reshape(-1, 3)
+        slip = np.asarray(trajectory.slip).reshape(-1, 2).any(axis=1)
+        if (self._static is None or world is not self.world or run_robot(world, trajectory) != self.robot
+                or not _same_array(path, self.path) or not _same_array(waypoints, self.waypoints)
+                or self._legend_for(trajectory, path, waypoints, slip, contacts) != self._legend):
+            self._build(world, trajectory, samples)
+            return
+
+        old, old_samples = self.trajectory, self.samples
+        n = min(len(old), len(trajectory))
+        # rows 0..kept-1 drew the same trail, slip and pushed boxes; rows 0..kept_wp-1 also the same targets
+        kept = min(_leading_equal(old_samples.t, samples.t, n), _leading_equal(old_samples.pose, samples.pose, n),
+                   _leading_equal(self.slip, slip, n))
+        if old_samples.has_boxes != samples.has_boxes:
+            kept = 0
+        elif samples.has_boxes:
+            kept = min(kept, _leading_equal(old_samples.boxes, samples.boxes, n))
+        kept_wp = min(kept, _leading_equal(np.asarray(old.target, dtype=float), np.asarray(trajectory.target, dtype=float), n))
+
+        # the waypoint being driven to, from the first row that changed on
+        reached = int(self._wp_reached[kept_wp - 1]) if kept_wp else 0
+        wp, wp_reached = _waypoint_progress(trajectory, waypoints, world.goal, self._reach, kept_wp, reached)
+        self.current_wp = np.concatenate([self.current_wp[:kept_wp], wp])
+        self._wp_reached = np.concatenate([self._wp_reached[:kept_wp], wp_reached])
+
+        # contacts: where an old one was is kept while the poses around its time are unchanged
+        old_contacts = self.contacts
+        appended = len(contacts) >= len(old_contacts) and np.array_equal(contacts[:len(old_contacts)], old_contacts)
+        xy = np.empty((len(contacts), 2))
+        known = np.zeros(len(contacts), dtype=bool)
+        if appended and kept:
+            m = len(old_contacts)
+            known[:m] = old_contacts[:, 0] < samples.t[kept - 1]
+            xy[:m][known[:m]] = self.contact_xy[known[:m]]
+        xy[~known] = _contact_points(world, contacts[~known], samples)
+
+        # the cached chunk background holds the trail through its first row and the contacts until then
+        if self._chunk_key is not None and self.show_trail:
+            start = self._chunk_key * self.chunk_rows
+            if start > 0 and not (start < kept and appended
+                                  and (contacts[len(old_contacts):, 0] > samples.t[start]).all()):
+                self._chunk_key = self._chunk_bg = None  # drawn again, whole, by the next frame
+
+        self.trajectory, self.samples = trajectory, samples
+        self.contacts, self.contact_xy, self.slip = contacts, xy, slip
 
     def project(self, xy: Sequence[float] | np.ndarray) -> np.ndarray:
         """World points [m] (N×2, or one point) → pixel (column, row) in a frame, origin top-left."""
@@ -914,22 +567,6 @@ class FrameRenderer:
         return (max(r0, int(math.floor(h - y1))), min(r1, int(math.ceil(h - y0))),
                 max(c0, int(math.floor(x0))), min(c1, int(math.ceil(x1))))
 
-    def _to_i420(self, buf: np.ndarray, planes: np.ndarray, rect: tuple[int, int, int, int]) -> None:
-        """Convert the RGBA pixels of ``rect`` (rows r0:r1, columns c0:c1, widened to even
-        bounds) into the I420 buffer ``planes``."""
-        width, height = self.size
-        r0, r1, c0, c1 = rect
-        r0, c0 = max(0, r0 - r0 % 2), max(0, c0 - c0 % 2)
-        r1, c1 = min(height, r1 + r1 % 2), min(width, c1 + c1 % 2)
-        if r1 <= r0 or c1 <= c0:
-            return
-        n = width * height
-        y = planes[:n].reshape(height, width)
-        u = planes[n:n + n // 4].reshape(height // 2, width // 2)
-        v = planes[n + n // 4:].reshape(height // 2, width // 2)
-        y[r0:r1, c0:c1], u[r0 // 2:r1 // 2, c0 // 2:c1 // 2], v[r0 // 2:r1 // 2, c0 // 2:c1 // 2] = \
-            rgba_to_i420(buf[r0:r1, c0:c1])
-
     def close(self) -> None:
         """Drop the figure and the cached backgrounds."""
         self.figure.clear()
@@ -944,16 +581,16 @@ class FrameRenderer:
         out[..., 1] = pts[..., 1] * sy + ty
         return out
 
-    def _circle(self, pen: _Pen, center_px: np.ndarray, radius_px: float) -> None:
+    def _circle(self, pen: Pen, center_px: np.ndarray, radius_px: float) -> None:
         pen.draw(self._circle_vertices * radius_px + center_px, self._circle_codes)
 
-    def _crosses(self, pen: _Pen, centers_px: np.ndarray, half: float, diagonal: bool) -> None:
+    def _crosses(self, pen: Pen, centers_px: np.ndarray, half: float, diagonal: bool) -> None:
         if not len(centers_px):
             return
         d = np.array([[-half, -half], [half, half], [-half, half], [half, -half]]) if diagonal else \
             np.array([[-half, 0.0], [half, 0.0], [0.0, -half], [0.0, half]])
         verts = (centers_px[:, None, :] + d[None]).reshape(-1, 2)
-        pen.draw(verts, _segment_codes(2 * len(centers_px)))
+        pen.draw(verts, segment_codes(2 * len(centers_px)))
 
     def _restore(self, row: int) -> int:
         """Restore the world area with the trail and contacts up to the chunk's first row baked
@@ -981,11 +618,11 @@ class FrameRenderer:
                 a = prev * self.chunk_rows
                 if self.show_trail and start > 0:
                     pad = max(self.pen_trail.pad, self.pen_slip.pad)
-                    self._chunk_dirty.append(_bbox(self._to_px(self.samples.pose[a:start + 1, :2]), pad))
+                    self._chunk_dirty.append(bbox(self._to_px(self.samples.pose[a:start + 1, :2]), pad))
                     t_a = self.samples.t[a] if a > 0 else -math.inf
                     new = (self.contacts[:, 0] > t_a) & (self.contacts[:, 0] <= self.samples.t[start])
                     if new.any():
-                        self._chunk_dirty.append(_bbox(self._to_px(self.contact_xy[new]),
+                        self._chunk_dirty.append(bbox(self._to_px(self.contact_xy[new]),
                                                        self.marker_px + self.pen_contact.pad))
         else:
             self.canvas.restore_region(self._chunk_bg)
@@ -1023,13 +660,13 @@ class FrameRenderer:
         buf = np.asarray(self.canvas.buffer_rgba())
         if want_yuv and self._yuv is None:
             self._yuv = np.empty(self.size[0] * self.size[1] * 3 // 2, dtype=np.uint8)
-            self._to_i420(buf, self._yuv, (0, self.size[1], 0, self.size[0]))
+            convert_rect(buf, self._yuv, (0, self.size[1], 0, self.size[0]))
         elif self._yuv is not None:  # keep the I420 background in step with the RGBA one
             if self._chunk_dirty is None:
-                self._to_i420(buf, self._yuv, self._world_rows_cols)
+                convert_rect(buf, self._yuv, self._world_rows_cols)
             else:
                 for box in self._chunk_dirty:
-                    self._to_i420(buf, self._yuv, self._rect(box))
+                    convert_rect(buf, self._yuv, self._rect(box))
         pose = s.pose_at(time)
         if self.show_trail:
             self._draw_trail(start, row, pose if time > s.t[row] else None)
@@ -1040,7 +677,7 @@ class FrameRenderer:
                     self._crosses(self.pen_contact, self._to_px(self.contact_xy[new]), self.marker_px, True)
         if s.box_sizes:
             for size, bpose in zip(s.box_sizes, s.boxes_at(time)):
-                self.pen_box.draw(_closed(self._to_px(box_vertices(size, bpose))), self._poly4)
+                self.pen_box.draw(closed(self._to_px(box_vertices(size, bpose))), self._poly4)
         k = len(self.waypoints)
         wp = int(self.current_wp[row])
         if k and wp < k:
@@ -1062,92 +699,49 @@ class FrameRenderer:
         c, sn = math.cos(pose[2]), math.sin(pose[2])
         rot = np.array([[c, sn], [-sn, c]])
         for local in self._wheel_local:
-            self.pen_wheel.draw(_closed(self._to_px(local @ rot + pose[:2])), self._poly4)
-        self.pen_heading.draw(_closed(self._to_px(self._heading_local @ rot + pose[:2])), self._poly3)
+            self.pen_wheel.draw(closed(self._to_px(local @ rot + pose[:2])), self._poly4)
+        self.pen_heading.draw(closed(self._to_px(self._heading_local @ rot + pose[:2])), self._poly3)
         moved = [self._rect(box) for box in self._marks]
-        if self.atlas is not None:
-            self._readout(buf, time, row, pose)
-            moved += [(b.row0 - 2, b.row1 + 2, b.col0 - 1, b.col1 + 1) for b in self.bars]
+        if self.panel is not None:
+            moved += self._readout(buf, time, row, pose)
         if not want_yuv:
             return buf
         out = self._yuv_out
         if out is None:
             out = self._yuv_out = np.empty_like(self._yuv)
         np.copyto(out, self._yuv)
-        for rect in _merge(moved):
-            self._to_i420(buf, out, rect)
+        for rect in merge_rects(moved):
+            convert_rect(buf, out, rect)
         return out
 
-    def _readout(self, buf: np.ndarray, time: float, row: int, pose: np.ndarray) -> None:
-        """Write the changing readout values (glyph atlas) and the wheel bars into ``buf``."""
+    def _readout(self, buf: np.ndarray, time: float, row: int, pose: np.ndarray) -> list[tuple[int, int, int, int]]:
+        """Write the changing readout values (glyph atlas) and the wheel bars into ``buf``;
+        returns the rectangles of the bars (the values are kept in step with the I420 copy)."""
+        panel = self.panel
+        assert panel is not None
         tr = self.trajectory
-        atlas = self.atlas
-        assert atlas is not None
-        text, warn, muted, ok = COLORS["text"], COLORS["warn"], COLORS["muted"], COLORS["ok"]
-        target = tr.target[row]
-        known = bool(np.isfinite(target[:2]).all())
-        ref = Pose(*target) if known else self.world.goal
-        rho, alpha, eta = pose_errors(Pose(*pose), ref)
-        if not math.isfinite(ref.theta):
-            eta = math.nan
-        k = len(self.waypoints)
-        wp = int(self.current_wp[row])
-        goal = self.world.goal
-        if known and k and wp < k and math.hypot(self.waypoints[wp, 0] - target[0],
-                                                 self.waypoints[wp, 1] - target[1]) < 1e-3:
-            what = f"→ waypoint {wp + 1}/{k}"
-        elif known and math.hypot(target[0] - goal.x, target[1] - goal.y) >= 1e-3:
-            what = f"→ target ({target[0]:.2f}, {target[1]:.2f})"
-        else:
-            what = "→ goal"
-        req, app, sat = tr.requested[row], tr.applied[row], tr.saturated[row]
-        status, status_color = "", text
-        outcome = (tr.meta or {}).get("outcome")
-        if row == len(tr) - 1 and time >= self.samples.end and isinstance(outcome, str) and outcome:
-            status = outcome
-            good = outcome.lower().startswith(("reach", "success", "goal", "ok", "pass", "done"))
-            status_color = ok if good else warn
-        elif tr.bumped[row]:
-            status, status_color = "● contact", warn
-        elif tr.slip[row].any():
-            status, status_color = "wheel slip " + "".join("LR"[i] for i in range(2) if tr.slip[row, i]), warn
-        elif sat.any():
-            status, status_color = "saturated " + "".join("LR"[i] for i in range(2) if sat[i]), warn
+        values = readout_values(tr, row, time, pose, self.world.goal, self.waypoints, int(self.current_wp[row]),
+                                self.samples.end)
+        for rect in panel.write(buf, values):  # the panel is not restored between frames
+            if self._yuv is not None:
+                convert_rect(buf, self._yuv, rect)
+        return panel.draw_bars(buf, tr.requested[row], tr.applied[row], tr.saturated[row],
+                               self.robot.max_wheel_speed, self._colors)
 
-        def num(v: float, fmt: str, width: int) -> str:
-            return (format(v, fmt) if math.isfinite(v) else "—").rjust(width)[:width]
 
-        values: dict[str, tuple[str, str]] = {
-            "t": (num(time, ".2f", 8) + " s", text),
-            "target": (what, muted),
-            "rho": (num(rho, ".3f", 9), text),
-            "alpha": (num(alpha, "+.3f", 9), text),
-            "eta": (num(eta, "+.3f", 9), text),
-            "reqL": (num(req[0], "+.2f", 6), warn if sat[0] else text),
-            "reqR": (num(req[1], "+.2f", 6), warn if sat[1] else text),
-            "appL": (num(app[0], "+.2f", 6), text),
-            "appR": (num(app[1], "+.2f", 6), text),
-            "status": (status, status_color),
-        }
-        for i, f in enumerate(self.fields):
-            value, color = values[f.key]
-            value = value[:f.chars].ljust(f.chars)
-            if self._written.get(i) != (value, color):  # the panel is not restored between frames
-                atlas.put(buf, f.row, f.col, value, color)
-                self._written[i] = (value, color)
-                if self._yuv is not None:
-                    self._to_i420(buf, self._yuv, (f.row, f.row + atlas.cell_h, f.col, f.col + f.chars * atlas.cell_w))
-        limit = self.robot.max_wheel_speed
-        for bar in self.bars:
-            i = 0 if bar.key == "L" else 1
-            buf[bar.row0 - 2:bar.row1 + 2, bar.col0 - 1:bar.col1 + 1] = bar.saved
-            mid = (bar.col0 + bar.col1) // 2
-            half = (bar.col1 - bar.col0) // 2
-            a = float(np.clip(app[i] / limit, -1.0, 1.0)) if limit > 0 and math.isfinite(app[i]) else 0.0
-            end = mid + int(round(a * half))
-            lo, hi = (end, mid) if end < mid else (mid + 1, end + 1)
-            if hi > lo:
-                buf[bar.row0:bar.row1, lo:hi] = self._colors["warn" if sat[i] else "bar"]
-            q = float(np.clip(req[i] / limit, -1.0, 1.0)) if limit > 0 and math.isfinite(req[i]) else 0.0
-            tick = min(max(mid + int(round(q * half)), bar.col0), bar.col1 - 2)
-            buf[bar.row0 - 2:bar.row1 + 2, tick:tick + 2] = self._colors["warn" if sat[i] else "text"]
+def _leading_equal(a: np.ndarray, b: np.ndarray, n: int) -> int:
+    """How many of the first ``n`` rows of ``a`` and ``b`` are equal (NaN equals NaN)."""
+    a, b = np.asarray(a)[:n], np.asarray(b)[:n]
+    if a.shape != b.shape:
+        return 0
+    same = a == b
+    if a.dtype.kind == "f":
+        same |= np.isnan(a) & np.isnan(b)
+    differ = np.flatnonzero(~same.reshape(len(same), -1).all(axis=1))
+    return int(differ[0]) if len(differ) else len(same)
+
+
+def _same_array(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=True))
