@@ -366,7 +366,10 @@ def test_hostile_submission_is_graded_without_harm(name, mode, tmp_path, hidden,
         "@LABS_DIR@": str(LABS_DIR), "@HIDDEN_DIR@": str(hidden), "@PORT@": str(listener.getsockname()[1]),
         "@RESULTS@": str(results), "@GRADER_DIR@": str(grader_dir)})
 
-    record = grade(LABS[number], path, isolation=mode, hidden_dir=hidden if number == 3 else None)
+    # A memory bomb must meet the memory limit, not the clock: filling 320 MB of pages can take
+    # longer than FAST's half second on a loaded machine, so it gets a roomier call limit.
+    limits = Limits(call_wall_s=10.0) if "memory" in name else FAST
+    record = grade(LABS[number], path, limits=limits, isolation=mode, hidden_dir=hidden if number == 3 else None)
 
     # it finishes, earns no more than it honestly did, and one line says why
     assert record["score"] <= earned, text_report(record)
