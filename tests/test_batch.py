@@ -61,7 +61,10 @@ def test_gradebook_has_a_row_per_submission_and_a_column_per_test(uninterrupted)
 
 def test_rerun_grades_nothing_twice(submissions, tmp_path, uninterrupted):
     first = grade_batch(LAB, submissions, tmp_path, jobs=1, figures=False, progress=False)
+    stale = tmp_path / "reports" / ".ada.json.x1y2.tmp"  # what a kill during write_atomic leaves
+    stale.write_text('{"half": ')
     again = grade_batch(LAB, submissions, tmp_path, jobs=1, figures=False, progress=False)
+    assert not stale.exists()
     assert (first.graded, again.graded, again.skipped) == (5, 0, 5)
     assert read_gradebook(again.gradebook) == uninterrupted
     # a changed submission is graded again, the rest are not

@@ -105,6 +105,14 @@ def save_record(out: Path, record: dict) -> None:
     write_atomic(out / "reports" / f"{record['submission']}.txt", text_report(record) + "\n")
 
 
+def remove_stale_temporaries(out: Path) -> None:
+    """Delete the half-written temporary files a killed batch left behind (``write_atomic``'s
+    ``.NAME.XXXX.tmp``): they were never renamed into place, so nothing graded is lost."""
+    if out.is_dir():
+        for stale in out.rglob(".*.tmp"):
+            stale.unlink(missing_ok=True)
+
+
 def write_gradebook(out: Path, jobs: list[Job]) -> Path:
     """One row per submission, a column per test (scores), then the total; sorted by name."""
     records = [json.loads(_record_path(out, job.name).read_text()) for job in jobs]
@@ -152,6 +160,7 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
     """Grade every submission in ``folder`` into ``out`` (reports/, figures/, gradebook.csv)."""
     lab = load_lab(lab)
     out = Path(out)
+    remove_stale_temporaries(out)
     all_jobs = plan_jobs(lab, find_submissions(Path(folder)), hidden_dir)
     todo = [job for job in all_jobs if not already_graded(out, job)]
     skipped = len(all_jobs) - len(todo)
