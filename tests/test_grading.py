@@ -30,6 +30,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from classic_mistakes import CLASSIC_MISTAKES
 
 from sandbox.grading.batch import grade_batch
 from sandbox.grading.checks import run_checks
@@ -198,15 +199,7 @@ def test_template_gets_zero_with_not_implemented(number):
 # --- classic mistakes, through the isolation ----------------------------------------------------
 
 
-@pytest.mark.parametrize("number, name, test, mistake, words", [
-    (1, "lab1_swapped_r_d", "forward_kinematics", "swapped_r_d", "swapped"),
-    (1, "lab1_swapped_r_d", "odometry_from_encoders", "swapped_r_d", "swapped"),
-    (2, "lab2_alpha_book_sign", "pose_errors", "alpha_sign", "z axis into the table"),
-    (2, "lab2_alpha_book_sign", "three_commands", "sign", "sign convention"),
-    (2, "lab2_no_wrap", "pose_errors", "no_wrap", "wrap the angles into (−π, π]"),
-    (2, "lab2_atan", "pose_errors", "atan", "math.atan2"),
-    (2, "lab2_atan", "three_commands", "atan", "math.atan2"),
-])
+@pytest.mark.parametrize("number, name, test, mistake, words", CLASSIC_MISTAKES)
 def test_classic_mistake_gets_partial_credit_naming_it(number, name, test, mistake, words):
     record = graded_once(number, MISTAKES / f"{name}.py")
     assert 0 < record["score"] < record["max_score"], text_report(record)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from classic_mistakes import CLASSIC_MISTAKES
 
 from sandbox import labs
 from sandbox.grading.checks import FUNCTION_CHECKS, InProcessSubmission, run_checks
@@ -165,15 +166,7 @@ def test_hidden_dir_adds_hidden_tests(tmp_path):
 # --- classic mistakes -----------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("number, name, test, mistake, words", [
-    (1, "lab1_swapped_r_d", "forward_kinematics", "swapped_r_d", "swapped"),
-    (1, "lab1_swapped_r_d", "odometry_from_encoders", "swapped_r_d", "swapped"),
-    (2, "lab2_alpha_book_sign", "pose_errors", "alpha_sign", "z axis into the table"),
-    (2, "lab2_alpha_book_sign", "three_commands", "sign", "sign convention"),
-    (2, "lab2_no_wrap", "pose_errors", "no_wrap", "wrap the angles into (−π, π]"),
-    (2, "lab2_atan", "pose_errors", "atan", "math.atan2"),
-    (2, "lab2_atan", "three_commands", "atan", "math.atan2"),
-])
+@pytest.mark.parametrize("number, name, test, mistake, words", CLASSIC_MISTAKES)
 def test_mistake_gets_partial_credit_and_a_named_hint(number, name, test, mistake, words):
     report = run_checks(number, MISTAKES / f"{name}.py")
     assert 0 < report.score < report.max_score, report.summary()
