@@ -11,7 +11,7 @@
     gradebook. Prints the total wall time and the time per submission.
 
     .venv/bin/python bench/bench_grading.py [--repeats 5] [--batch 100] [--jobs 2] [--figures]
-    .venv/bin/python bench/bench_grading.py --quick        # 3 repeats, a batch of 20
+    .venv/bin/python bench/bench_grading.py --quick        # 1 repeat, 6 courses, a batch of 2 (a smoke test)
 
 Targets (the grading issue): (a) under 3 s wall; (b) 100 submissions under 3 minutes on 2 cores.
 Nothing here asserts a time.
@@ -43,18 +43,19 @@ MISTAKES = ROOT / "tests" / "mistakes"
 RANDOM_RUNS = 5  # with the five public poses: ten courses
 
 
-def ten_course_lab(folder: Path) -> Path:
-    """A copy of lab 3's folder whose hidden random poses are cut to five: ten courses in all."""
+def ten_course_lab(folder: Path, random_runs: int = RANDOM_RUNS) -> Path:
+    """A copy of lab 3's folder whose hidden random poses are cut to ``random_runs`` (five: ten
+    courses in all)."""
     source = LABS_DIR / "lab3_feedback"
     target = folder / "lab3_feedback"
     shutil.copytree(source, target, ignore=shutil.ignore_patterns("__pycache__"))
     spec = target / "lab.toml"
-    text, n = re.subn(r"(random = \{ world = \"empty\", count = )100", rf"\g<1>{RANDOM_RUNS}",
+    text, n = re.subn(r"(random = \{[^}\n]*\bcount = )\d+", rf"\g<1>{random_runs}",
                       spec.read_text(encoding="utf-8"))
     if n != 1:
-        raise SystemExit(f"{spec}: could not cut the random poses (the spec changed?)")
-    spec.write_text(text.replace("30 random start/goal pairs", f"{RANDOM_RUNS} random start/goal pairs"),
-                    encoding="utf-8")
+        raise SystemExit(f"{spec}: expected one 'random = {{ ..., count = N }}' course set, found {n}")
+    text = re.sub(r"\d+ random start/goal pairs", f"{random_runs} random start/goal pairs", text)
+    spec.write_text(text, encoding="utf-8")
     return target
 
 
@@ -145,15 +146,17 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=100, help="submissions in (b) (default 100)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--figures", action="store_true", help="(b): draw the failed runs' figures too")
-    ap.add_argument("--quick", action="store_true", help="3 repeats and a batch of 20")
+    ap.add_argument("--quick", action="store_true",
+                    help="one repeat, one random pose and a batch of 2: does the benchmark still work?")
     args = ap.parse_args()
+    random_runs = RANDOM_RUNS
     if args.quick:
-        args.repeats, args.batch = 3, 20
+        args.repeats, args.batch, args.jobs, random_runs = 1, 2, 1, 1
     usable, detail = bwrap_status()
     print(f"bubblewrap: {'usable' if usable else 'not usable'} ({detail})")
     with tempfile.TemporaryDirectory(prefix="bench-grading-") as tmp:
         work = Path(tmp)
-        lab_dir = ten_course_lab(work)
+        lab_dir = ten_course_lab(work, random_runs)
         bench_one(lab_dir, max(1, args.repeats))
         bench_batch(lab_dir, max(1, args.batch), args.jobs, args.figures, work)
 

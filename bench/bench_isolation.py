@@ -57,7 +57,7 @@ def bench_mode(mode: str, folder: Path, np_folder: Path, calls: int, starts: int
             ("call(forward_kinematics, 4 floats)", lambda: sub.call("forward_kinematics", 0.05, 0.2, 1.0, 2.0)),
             ("call_method(step, 10-field obs)", lambda: sub.call_method(ctl, "step", OBS)),
         ):
-            for _ in range(200):
+            for _ in range(min(200, calls)):
                 fn()
             batches = []
             per = max(1, calls // 5)
@@ -76,7 +76,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=5000)
     ap.add_argument("--starts", type=int, default=10)
+    ap.add_argument("--quick", action="store_true", help="one start and 50 calls: does the benchmark still work?")
     args = ap.parse_args()
+    if args.quick:
+        args.calls, args.starts = 50, 1
     usable, detail = bwrap_status()
     modes = (["bwrap"] if usable else []) + ["rlimits"]
     if not usable:

@@ -21,11 +21,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", action="append", help="robot preset(s); default e-puck")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="the empty course, once: does the benchmark still work?")
     args = parser.parse_args()
     robots = args.robot or ["e-puck"]
+    courses = list_worlds()
+    if args.quick:
+        args.repeat, courses = 1, [p for p in courses if p.stem == "empty"]
     print(f"{'course':<14} {'robot':<18} {'plan ms':>8} {'run ms':>8} {'sim s':>7} {'RTF':>7}  outcome")
     for robot in robots:
-        for path in list_worlds():
+        for path in courses:
             world = load_world(path).fitted_to(robot)
             walls, course = [], None
             for _ in range(args.repeat):

@@ -108,7 +108,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--space", default="plane", choices=planning.SPACES)
     parser.add_argument("--repeat", type=int, default=5, help="seeds per world and planner (default 5)")
     parser.add_argument("--prm-time", type=float, default=planning.DEFAULT_PRM_TIME, help="PRMstar's time limit [s]")
+    parser.add_argument("--quick", action="store_true",
+                        help="RRTConnect on the empty course, one seed: does the benchmark still work?")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.worlds, args.planners, args.repeat = "empty", "RRTConnect", 1
     worlds = [load_world(name) for name in args.worlds.split(",")]
     planners = [planning.resolve_planner(p) for p in args.planners.split(",")]
 

@@ -80,7 +80,10 @@ def main() -> None:
     parser.add_argument("--preset", default="veryfast", help="libx264 preset")
     parser.add_argument("--gif", action="store_true", help="also time a GIF of the same run")
     parser.add_argument("--keep", type=Path, help="write the MP4 here instead of a temporary file")
+    parser.add_argument("--quick", action="store_true", help="1 s at 160×120: does the benchmark still work?")
     args = parser.parse_args()
+    if args.quick:
+        args.seconds, args.size = 1.0, "160x120"
     size = tuple(int(v) for v in args.size.lower().split("x"))
 
     from sandbox.render import FrameRenderer, render_video

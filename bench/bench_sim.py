@@ -49,7 +49,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--quick", action="store_true", help="a 1 s run, once: does the benchmark still work?")
     args = parser.parse_args()
+    if args.quick:
+        args.repeat, args.seconds = 1, 1.0
     print(f"{args.seconds:g} s simulated e-puck run on 'cluttered', 200 Hz physics, 20 Hz control; best and median of {args.repeat}")
     for ir in (True, False):
         runs = [timed_run(args.seconds, ir) for _ in range(args.repeat)]
