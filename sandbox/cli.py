@@ -11,27 +11,13 @@ import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
+from .errors import InputError
+
 EXIT_BAD_INPUT = 2
 
 
-class UserError(Exception):
+class UserError(InputError):
     """An error in what the user gave us; its text is the one line we print."""
-
-
-def _user_errors() -> tuple[type[BaseException], ...]:
-    """Exception types that are the user's input, not our bug."""
-    from .world import WorldError
-
-    from .controllers.openloop import CommandListError
-
-    kinds: list[type[BaseException]] = [UserError, WorldError, CommandListError]
-    for module, name in (("sandbox.planning", "PlanningError"), ("sandbox.labs", "LabError"),
-                         ("sandbox.grading.grade", "GradingError")):
-        try:
-            kinds.append(getattr(__import__(module, fromlist=[name]), name))
-        except (ImportError, AttributeError):
-            pass
-    return tuple(kinds)
 
 
 # --- sub-commands --------------------------------------------------------------------------------
@@ -61,7 +47,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
     from .controllers.openloop import parse_commands, run_open_loop
 
     world = _load(args)
-    commands = parse_commands(args.commands, world.robot)
+    commands = parse_commands(args.commands)
     trajectory = run_open_loop(world, commands, seed=args.seed, encoder_noise=args.encoder_noise)
     print(_run_summary(world, trajectory))
     if args.save:
@@ -288,7 +274,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     try:
         status = args.func(args)
-    except _user_errors() as exc:
+    except InputError as exc:
         print(f"sandbox {args.command}: {exc}", file=sys.stderr)
         status = EXIT_BAD_INPUT
     except KeyboardInterrupt:

@@ -29,7 +29,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from . import contracts
 from .controllers.odometry import Odometry
+from .errors import InputError
 from .geometry import Pose, wrap_angle
 from .kinematics import pose_errors
 from .robots import get_robot
@@ -197,6 +199,10 @@ def _plain_frame(world: World, trajectory: Trajectory, size: tuple[int, int]) ->
 # --- the environments -----------------------------------------------------------------------------
 
 
+class EnvError(InputError):
+    """An environment option or action that cannot be used (a ValueError, as Gymnasium expects)."""
+
+
 def _as_world(world: str | Path | World) -> World:
     """A World, a built-in world's name, a world file, or a ROS map YAML (a path or a name in worlds/)."""
     if isinstance(world, World):
@@ -213,15 +219,11 @@ def _as_world(world: str | Path | World) -> World:
 
 def _as_pose(value: Any, label: str, rng: np.random.Generator | None = None) -> Pose:
     """(x, y, θ) or (x, y) [m, rad] → Pose (a missing heading is drawn from ``rng``)."""
-    try:
-        values = [float(v) for v in value]
-    except (TypeError, ValueError):
-        raise ValueError(f"{label}: expected (x [m], y [m], θ [rad]), got {value!r:.60}") from None
-    if len(values) == 2 and rng is not None:
-        values.append(float(rng.uniform(-math.pi, math.pi)))
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise ValueError(f"{label}: expected three finite numbers (x [m], y [m], θ [rad]), got {value!r:.60}")
-    return Pose(values[0], values[1], wrap_angle(values[2]))
+    xy = contracts.finite_numbers(value, 2) if rng is not None else None
+    if xy is not None:
+        value = (*xy, float(rng.uniform(-math.pi, math.pi)))
+    x, y, theta = contracts.pose(value, f"{label}: got", EnvError)
+    return Pose(x, y, wrap_angle(theta))
 
 
 class _SandboxEnv(gym.Env):
@@ -257,13 +259,13 @@ class _SandboxEnv(gym.Env):
         ranges = self._default_ranges if ranges is None else ranges
         distance = self._default_distance if distance is None else distance
         if observe not in ("pose", "odometry"):
-            raise ValueError(f"observe: expected 'pose' or 'odometry', got {observe!r}")
+            raise EnvError(f"observe: expected 'pose' or 'odometry', got {observe!r}")
         if ranges not in ("ir", "lidar", "none"):
-            raise ValueError(f"ranges: expected 'ir', 'lidar' or 'none', got {ranges!r}")
+            raise EnvError(f"ranges: expected 'ir', 'lidar' or 'none', got {ranges!r}")
         if distance not in ("euclidean", "geodesic"):
-            raise ValueError(f"distance: expected 'euclidean' or 'geodesic', got {distance!r}")
+            raise EnvError(f"distance: expected 'euclidean' or 'geodesic', got {distance!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode: expected None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+            raise EnvError(f"render_mode: expected None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
         self.observe, self.ranges, self.distance = observe, ranges, distance
         settings = base.settings
@@ -318,10 +320,10 @@ class _SandboxEnv(gym.Env):
     def _check_pose(self, pose: Pose, label: str) -> Pose:
         xmin, ymin, xmax, ymax = self.world.bounds
         if not (xmin <= pose.x <= xmax and ymin <= pose.y <= ymax):
-            raise ValueError(f"{label}: expected a position inside the bounds {list(self.world.bounds)}, got ({pose.x:g}, {pose.y:g})")
+            raise EnvError(f"{label}: expected a position inside the bounds {list(self.world.bounds)}, got ({pose.x:g}, {pose.y:g})")
         clearance = float(self.world.clearance([(pose.x, pose.y)])[0])
         if clearance < self.robot.radius:
-            raise ValueError(f"{label}: expected the robot's footprint (radius {self.robot.radius:g} m) clear of "
+            raise EnvError(f"{label}: expected the robot's footprint (radius {self.robot.radius:g} m) clear of "
                              f"obstacles, at ({pose.x:g}, {pose.y:g}) the clearance is {clearance:.3f} m")
         return pose
 
@@ -329,7 +331,7 @@ class _SandboxEnv(gym.Env):
         options = dict(options or {})
         unknown = set(options) - {"start", "goal"}
         if unknown:
-            raise ValueError(f"options: unknown key(s) {sorted(unknown)}; expected 'start' and/or 'goal'")
+            raise EnvError(f"options: unknown key(s) {sorted(unknown)}; expected 'start' and/or 'goal'")
         out = {}
         for key in ("start", "goal"):
             if options.get(key) is not None:
@@ -359,11 +361,8 @@ class _SandboxEnv(gym.Env):
     def step(self, action):
         if self._sim is None:
             raise RuntimeError("call reset() before step()")
-        command = np.asarray(action, dtype=np.float64).reshape(-1)
-        if command.shape != (2,) or not np.isfinite(command).all():
-            raise ValueError(f"expected an action of two finite wheel speeds (φ̇_L, φ̇_R) [rad/s], got {action!r:.60}")
         limit = self.robot.max_wheel_speed
-        left, right = (float(v) for v in np.clip(command, -limit, limit))
+        left, right = (min(max(v, -limit), limit) for v in contracts.wheel_command(action, "step: the action", EnvError))
         goal = self._episode_world.goal
         estimate = self._odometry.pose if self._odometry is not None else None
         obs = self._sim.step((left, right), target=goal, estimate=estimate)

@@ -39,6 +39,10 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from . import contracts
+from .contracts import ContractError, short_repr, wheel_commands
+from .errors import InputError
+from .fields import FieldReader
 from .geometry import Pose, wrap_angle
 from .kinematics import pose_errors
 from .robots import Robot, get_robot
@@ -70,7 +74,7 @@ PLAYBACK_HZ = 200  # [Hz] three-command playback rate (durations are rounded to 
 WAYPOINT_PASS_RADIUS = 0.03  # [m] the step view counts a waypoint as passed within this
 
 
-class LabError(ValueError):
+class LabError(InputError):
     """A lab, lab spec or solution file that cannot be used. ``str()`` is one line."""
 
 
@@ -227,64 +231,17 @@ class Lab:
 # --- reading lab.toml -----------------------------------------------------------------------------
 
 
-class _Reader:
-    """Typed access to the parsed TOML that names the file and field in every error."""
+class _Reader(FieldReader):
+    """The field reader, plus a lab spec's poses, worlds (cached) and command lists."""
 
     def __init__(self, source: str, directory: Path):
-        self.source, self.directory = source, directory
+        super().__init__(source, lambda source, where, expected: LabError(f"{source}: {where}: {expected}"))
+        self.directory = directory
         self._worlds: dict[str, World] = {}
 
-    def fail(self, where: str, expected: str) -> LabError:
-        return LabError(f"{self.source}: {where}: {expected}")
-
-    def table(self, value: Any, where: str, required: set[str], optional: set[str]) -> dict:
-        if not isinstance(value, dict):
-            raise self.fail(where, f"expected a table, got {_show(value)}")
-        for key in value:
-            if key not in required | optional:
-                raise self.fail(f"{where}.{key}" if where else key,
-                                f"unknown key; expected one of {', '.join(sorted(required | optional))}")
-        for key in sorted(required):
-            if key not in value:
-                raise self.fail(f"{where}.{key}" if where else key, "missing; this field is required")
-        return value
-
-    def string(self, value: Any, where: str, choices: Sequence[str] | None = None) -> str:
-        if not isinstance(value, str):
-            raise self.fail(where, f"expected a string, got {_show(value)}")
-        if choices is not None and value not in choices:
-            raise self.fail(where, f"expected one of {', '.join(choices)}, got {value!r}")
-        return value
-
-    def strings(self, value: Any, where: str) -> tuple[str, ...]:
-        if not isinstance(value, list):
-            raise self.fail(where, f"expected a list of names, got {_show(value)}")
-        return tuple(self.string(v, f"{where}[{i}]") for i, v in enumerate(value))
-
-    def boolean(self, value: Any, where: str) -> bool:
-        if not isinstance(value, bool):
-            raise self.fail(where, f"expected true or false, got {_show(value)}")
-        return value
-
-    def number(self, value: Any, where: str, positive: bool = False, nonnegative: bool = False) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.fail(where, f"expected a finite number, got {_show(value)}")
-        if positive and value <= 0:
-            raise self.fail(where, f"expected a positive number, got {value:g}")
-        if nonnegative and value < 0:
-            raise self.fail(where, f"expected a number ≥ 0, got {value:g}")
-        return float(value)
-
-    def integer(self, value: Any, where: str, minimum: int = 0) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            raise self.fail(where, f"expected a whole number ≥ {minimum}, got {_show(value)}")
-        return value
-
     def pose(self, value: Any, where: str) -> Pose:
-        if (not isinstance(value, list) or len(value) != 3
-                or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value)):
-            raise self.fail(where, f"expected [x, y, theta] (m, m, rad), got {_show(value)}")
-        return Pose(float(value[0]), float(value[1]), wrap_angle(float(value[2])))
+        x, y, theta = self.numbers(value, where, 3, "[x, y, theta] (m, m, rad)")
+        return Pose(x, y, wrap_angle(theta))
 
     def world(self, name: Any, where: str) -> World:
         name = self.string(name, where)
@@ -296,26 +253,12 @@ class _Reader:
                 raise self.fail(where, f"expected a built-in world or a .toml file ({exc})") from None
         return self._worlds[name]
 
-
-def _show(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-def parse_commands(text: str, where: str, read: _Reader) -> tuple[tuple[float, float, float], ...]:
-    """'left,right,seconds;…' → ((φ̇_L, φ̇_R, duration), …)."""
-    commands = []
-    for i, part in enumerate(p for p in text.split(";") if p.strip()):
+    def commands(self, value: Any, where: str) -> tuple[tuple[float, float, float], ...]:
+        """'left,right,seconds;…' → ((φ̇_L, φ̇_R, duration), …)."""
         try:
-            left, right, duration = (float(f) for f in part.split(","))
-        except ValueError:
-            raise read.fail(where, f"entry {i + 1} {part.strip()!r}: expected 'left,right,seconds'") from None
-        if not all(math.isfinite(v) for v in (left, right, duration)) or duration <= 0:
-            raise read.fail(where, f"entry {i + 1} {part.strip()!r}: expected finite speeds and a positive duration")
-        commands.append((left, right, duration))
-    if not commands:
-        raise read.fail(where, "expected at least one 'left,right,seconds' entry")
-    return tuple(commands)
+            return wheel_commands(self.string(value, where))
+        except ContractError as exc:
+            raise self.fail(where, str(exc)) from None
 
 
 _LAB_KEYS = {"number", "title", "summary", "robot", "true_pose", "student", "run", "courses", "tests"}
@@ -351,12 +294,11 @@ def _read_course_set(read: _Reader, name: str, value: Any, lab_robot: str, lab_t
         robot = get_robot(robot).name
     except KeyError as exc:
         raise read.fail(f"{where}.robot", str(exc.args[0])) from None
-    default_commands = parse_commands(read.string(t["commands"], f"{where}.commands"), f"{where}.commands", read) \
-        if "commands" in t else ()
+    default_commands = read.commands(t["commands"], f"{where}.commands") if "commands" in t else ()
     runs: list[Course] = []
     if not isinstance(t.get("runs", []), list):
         raise read.fail(f"{where}.runs", f"expected a list of {{world = ..., start = ..., goal = ...}} tables, "
-                                         f"got {_show(t['runs'])}")
+                                         f"got {short_repr(t['runs'])}")
     for i, run in enumerate(t.get("runs", [])):
         rw = f"{where}.runs[{i}]"
         r = read.table(run, rw, {"world"}, _RUN_KEYS - {"world"})
@@ -364,8 +306,7 @@ def _read_course_set(read: _Reader, name: str, value: Any, lab_robot: str, lab_t
         run_robot = read.string(r.get("robot", robot), f"{rw}.robot")
         start = read.pose(r["start"], f"{rw}.start") if "start" in r else None
         goal = read.pose(r["goal"], f"{rw}.goal") if "goal" in r else None
-        commands = parse_commands(read.string(r["commands"], f"{rw}.commands"), f"{rw}.commands", read) \
-            if "commands" in r else default_commands
+        commands = read.commands(r["commands"], f"{rw}.commands") if "commands" in r else default_commands
         if kind == "open_loop" and not commands:
             raise read.fail(f"{rw}.commands", "expected wheel commands 'left,right,seconds;…' for an open_loop run")
         label = read.string(r.get("label", world.name), f"{rw}.label")
@@ -481,7 +422,7 @@ def parse_lab(text: str, directory: Path, source: str = "<string>") -> Lab:
         raise read.fail("student", "expected at least one of functions = [...] or classes = [...]")
 
     if not isinstance(data["courses"], dict) or not data["courses"]:
-        raise read.fail("courses", f"expected [courses.<name>] tables, got {_show(data['courses'])}")
+        raise read.fail("courses", f"expected [courses.<name>] tables, got {short_repr(data['courses'])}")
     sets = {name: _read_course_set(read, name, value, robot, true_pose) for name, value in data["courses"].items()}
     for name, cs in sets.items():
         if cs.entry and cs.entry not in functions + classes:
@@ -565,7 +506,7 @@ def with_hidden_tests(lab: Lab, hidden_dir: str | Path) -> Lab:
     sets = dict(lab.course_sets)
     extra_sets = data.get("courses", {})
     if not isinstance(extra_sets, dict):
-        raise read.fail("courses", f"expected [courses.<name>] tables, got {_show(extra_sets)}")
+        raise read.fail("courses", f"expected [courses.<name>] tables, got {short_repr(extra_sets)}")
     for name, value in extra_sets.items():
         if name in sets:
             raise read.fail(f"courses.{name}", "a course set of this name is already in the lab spec")
@@ -650,32 +591,14 @@ def _fail(submission, name: str, result) -> LabError:
     return LabError(describe_failure(name, result, _filename(submission)))
 
 
-def _finite_numbers(value: Any, count: int) -> tuple[float, ...] | None:
-    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__") or len(value) != count:
-        return None
-    try:
-        numbers = tuple(float(v) for v in value if not isinstance(v, (bool, str, bytes)))
-    except (TypeError, ValueError):
-        return None
-    if len(numbers) != count or not all(math.isfinite(v) for v in numbers):
-        return None
-    return numbers
-
-
 def check_command(value: Any, name: str) -> tuple[float, float]:
     """A student's wheel command → (φ̇_L, φ̇_R); LabError naming ``name`` when it is not two finite numbers."""
-    numbers = _finite_numbers(value, 2)
-    if numbers is None:
-        raise LabError(f"{name} returned {_show(value)}: expected [phi_l, phi_r], two finite wheel speeds in rad/s")
-    return numbers  # type: ignore[return-value]
+    return contracts.wheel_command(value, f"{name} returned", LabError)
 
 
 def check_pose(value: Any, name: str) -> list[float]:
     """A student's pose → [x, y, θ]; LabError naming ``name`` when it is not three finite numbers."""
-    numbers = _finite_numbers(value, 3)
-    if numbers is None:
-        raise LabError(f"{name} returned {_show(value)}: expected [x, y, theta], three finite numbers (m, m, rad)")
-    return list(numbers)
+    return contracts.pose(value, f"{name} returned", LabError)
 
 
 class StudentController:
@@ -876,12 +799,12 @@ def _missing(submission, name: str) -> str:
 def _validate_three(value: Any, name: str) -> tuple[tuple[float, float, float], ...]:
     expected = "expected [[phi_l, phi_r, duration], ×3]: three commands of two wheel speeds (rad/s) and a duration (s)"
     if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__") or len(value) != 3:
-        raise LabError(f"{name} returned {_show(value)}: {expected}")
+        raise LabError(f"{name} returned {short_repr(value)}: {expected}")
     commands = []
     for i, item in enumerate(value):
-        numbers = _finite_numbers(item, 3)
+        numbers = contracts.finite_numbers(item, 3)
         if numbers is None:
-            raise LabError(f"{name} returned {_show(item)} as command {i + 1}: {expected}")
+            raise LabError(f"{name} returned {short_repr(item)} as command {i + 1}: {expected}")
         if numbers[2] < 0:
             raise LabError(f"{name} returned a negative duration {numbers[2]:g} s in command {i + 1}: {expected}")
         commands.append(numbers)

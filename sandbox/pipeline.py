@@ -44,6 +44,6 @@ def plan_and_follow(world: World, planner: str = "RRTConnect", seed: int = 0, pl
     follower = WaypointFollower(robot, waypoints, world.start)
     meta = {"waypoints": [list(w) for w in waypoints]}
     if result is not None:
-        meta.update(plan_path=result.path.tolist(), planner=result.planner, plan_length=result.length)
+        meta.update(plan_path=result.path.tolist(), planner=result.planner, planned_length=result.length)
     run = run_controller(world, follower, seed=seed, on_tick=on_tick, meta=meta)
     return CourseRun(world, result, run)

@@ -51,6 +51,7 @@ from typing import Callable, Mapping, NoReturn, Sequence
 
 import numpy as np
 
+from .errors import InputError
 from .geometry import Pose, wrap_angle
 from .robots import Robot, get_robot
 from .world import Obstacle, World
@@ -117,7 +118,7 @@ _DENSE_STEP = 0.001  # [m] spacing of the exact re-check behind min_clearance
 _CURVE_STEP = 0.002  # [m] spacing of the returned points along Dubins and Reeds–Shepp curves
 
 
-class PlanningError(ValueError):
+class PlanningError(InputError):
     """A request :func:`plan` cannot answer: unknown planner or space, a bad budget, or a start or
     goal outside the bounds or in collision. ``str()`` is one line."""
 

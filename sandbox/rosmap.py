@@ -49,6 +49,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .contracts import short_repr
+from .fields import FieldReader
 from .geometry import Pose
 from .world import World, WorldError, read_text, world_from_dict
 
@@ -124,20 +126,6 @@ class RosMap:
 # --- reading ------------------------------------------------------------------------------------
 
 
-def _show(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _number(source: str, value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise WorldError(source, where, f"expected a number, got {_show(value)}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise WorldError(source, where, f"expected a finite number, got {value}")
-    return value
-
-
 def _yaml_error(exc: Exception) -> str:
     """A one-line description of a PyYAML error."""
     problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
@@ -158,36 +146,31 @@ def read_ros_map(yaml_path: str | Path) -> RosMap:
     except yaml.YAMLError as exc:
         raise WorldError(source, "YAML", f"expected valid YAML ({_yaml_error(exc)})") from None
     if not isinstance(data, dict):
-        raise WorldError(source, "YAML", f"expected a mapping with image, resolution and origin, got {_show(data)}")
-    for key in data:
-        if key not in _MAP_KEYS:
-            raise WorldError(source, str(key), f"unknown key; expected one of {', '.join(_MAP_KEYS)}")
-    for key in ("image", "resolution", "origin"):
-        if key not in data:
-            raise WorldError(source, key, "missing; this map_server field is required")
-
-    resolution = _number(source, data["resolution"], "resolution")
+        raise WorldError(source, "YAML", f"expected a mapping with image, resolution and origin, got {short_repr(data)}")
+    read = FieldReader(source, WorldError)
+    read.table(data, "", {"image", "resolution", "origin"}, set(_MAP_KEYS))
+    resolution = read.number(data["resolution"], "resolution")
     if resolution <= 0:
         raise WorldError(source, "resolution", f"expected a positive cell size in metres, got {resolution:g}")
 
     origin_value = data["origin"]
     if not isinstance(origin_value, list) or len(origin_value) != 3:
-        raise WorldError(source, "origin", f"expected [x, y, yaw] (metres, radians), got {_show(origin_value)}")
-    origin = tuple(_number(source, v, f"origin[{i}]") for i, v in enumerate(origin_value))
+        raise WorldError(source, "origin", f"expected [x, y, yaw] (metres, radians), got {short_repr(origin_value)}")
+    origin = tuple(read.number(v, f"origin[{i}]") for i, v in enumerate(origin_value))
     if origin[2] != 0.0:
         raise WorldError(source, "origin[2]", f"expected yaw 0 (rotated maps are not supported), got {origin[2]:g}")
 
     mode = data.get("mode", "trinary")
     if mode not in MODES:
-        raise WorldError(source, "mode", f"expected one of {', '.join(MODES)} (raw maps are not supported), got {_show(mode)}")
+        raise WorldError(source, "mode", f"expected one of {', '.join(MODES)} (raw maps are not supported), got {short_repr(mode)}")
 
     negate_value = data.get("negate", 0)
     if negate_value not in (0, 1) or (isinstance(negate_value, float)):
-        raise WorldError(source, "negate", f"expected 0 or 1, got {_show(negate_value)}")
+        raise WorldError(source, "negate", f"expected 0 or 1, got {short_repr(negate_value)}")
     negate = bool(negate_value)
 
-    occupied = _number(source, data.get("occupied_thresh", DEFAULT_OCCUPIED_THRESH), "occupied_thresh")
-    free = _number(source, data.get("free_thresh", DEFAULT_FREE_THRESH), "free_thresh")
+    occupied = read.number(data.get("occupied_thresh", DEFAULT_OCCUPIED_THRESH), "occupied_thresh")
+    free = read.number(data.get("free_thresh", DEFAULT_FREE_THRESH), "free_thresh")
     for name, value in (("occupied_thresh", occupied), ("free_thresh", free)):
         if not 0.0 <= value <= 1.0:
             raise WorldError(source, name, f"expected a probability from 0 to 1, got {value:g}")
@@ -198,14 +181,12 @@ def read_ros_map(yaml_path: str | Path) -> RosMap:
     if sandbox is None:
         sandbox = {}
     if not isinstance(sandbox, dict):
-        raise WorldError(source, "sandbox", f"expected a mapping of world-file keys, got {_show(sandbox)}")
-    for key in sandbox:
-        if key not in _SANDBOX_KEYS:
-            raise WorldError(source, f"sandbox.{key}", f"unknown key; expected one of {', '.join(_SANDBOX_KEYS)}")
+        raise WorldError(source, "sandbox", f"expected a mapping of world-file keys, got {short_repr(sandbox)}")
+    read.table(sandbox, "sandbox", set(), set(_SANDBOX_KEYS))
 
     image_value = data["image"]
     if not isinstance(image_value, str) or not image_value.strip():
-        raise WorldError(source, "image", f"expected the image file name, got {_show(image_value)}")
+        raise WorldError(source, "image", f"expected the image file name, got {short_repr(image_value)}")
     image_path = Path(image_value).expanduser()
     if not image_path.is_absolute():
         image_path = path.parent / image_path
@@ -283,7 +264,7 @@ def _pose_table(value: Pose | Sequence[float], source: str, label: str) -> dict:
     try:
         x, y, theta = (float(v) for v in value)
     except (TypeError, ValueError):
-        raise WorldError(source, label, f"expected (x [m], y [m], θ [rad]), got {_show(value)}") from None
+        raise WorldError(source, label, f"expected (x [m], y [m], θ [rad]), got {short_repr(value)}") from None
     return {"x": x, "y": y, "heading_deg": math.degrees(theta)}
 
 

@@ -13,6 +13,8 @@ import random
 from dataclasses import dataclass
 from typing import Sequence
 
+from .contracts import wheel_command
+from .errors import InputError
 from .geometry import Pose
 from .physics import PhysicsWorld
 from .robots import Robot
@@ -56,7 +58,7 @@ class Observation:
         }
 
 
-class CommandError(ValueError):
+class CommandError(InputError):
     """A wheel command that is not two finite numbers."""
 
 
@@ -218,14 +220,7 @@ class Simulation:
 
 
 def _check_command(command: Sequence[float]) -> tuple[float, float]:
-    try:
-        left, right = command
-        left, right = float(left), float(right)
-    except (TypeError, ValueError):
-        raise CommandError(f"expected two wheel speeds (φ̇_L, φ̇_R) in rad/s, got {command!r:.60}") from None
-    if not (math.isfinite(left) and math.isfinite(right)):
-        raise CommandError(f"expected finite wheel speeds, got ({left}, {right})")
-    return left, right
+    return wheel_command(command, "Simulation.step got", CommandError)
 
 
 def _merge_events(events: list[tuple[float, int, float]]) -> list[tuple[float, int, float]]:

@@ -15,6 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from .contracts import short_repr
+from .errors import FieldError
+from .fields import FieldReader
 from .geometry import Pose, wrap_angle, circle_signed_distances, is_convex, polygon_area, polygon_signed_distances
 from .robots import Robot, get_robot
 
@@ -24,12 +27,8 @@ DEFAULT_WORLD = "cluttered"
 OBSTACLE_KINDS = ("rect", "polygon", "circle", "wall", "box")
 
 
-class WorldError(ValueError):
+class WorldError(FieldError):
     """A world file that cannot be used. ``str()`` is one line: file, field, what was expected."""
-
-    def __init__(self, source: str, field_name: str, expected: str):
-        self.source, self.field, self.expected = source, field_name, expected
-        super().__init__(f"{source}: {field_name}: {expected}")
 
 
 @dataclass(frozen=True)
@@ -283,60 +282,16 @@ _SETTINGS_TYPES = {
 }
 
 
-class _Reader:
-    """Typed access to a parsed TOML table that names the field in every error."""
+class _Reader(FieldReader):
+    """The field reader, plus the world file's pose table."""
 
     def __init__(self, source: str):
-        self.source = source
-
-    def fail(self, field_name: str, expected: str) -> WorldError:
-        return WorldError(self.source, field_name, expected)
-
-    def keys(self, table: Any, where: str, required: set[str], optional: set[str]) -> dict:
-        if not isinstance(table, dict):
-            raise self.fail(where, f"expected a table, got {_show(table)}")
-        for key in table:
-            if key not in required | optional:
-                allowed = ", ".join(sorted(required | optional))
-                raise self.fail(f"{where}.{key}" if where else key, f"unknown key; expected one of {allowed}")
-        for key in sorted(required):
-            if key not in table:
-                raise self.fail(f"{where}.{key}" if where else key, "missing; this field is required")
-        return table
-
-    def number(self, value: Any, where: str, positive: bool = False, nonnegative: bool = False) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(where, f"expected a number, got {_show(value)}")
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.fail(where, f"expected a finite number, got {value}")
-        if positive and value <= 0:
-            raise self.fail(where, f"expected a positive number, got {value:g}")
-        if nonnegative and value < 0:
-            raise self.fail(where, f"expected a number ≥ 0, got {value:g}")
-        return value
-
-    def integer(self, value: Any, where: str) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(where, f"expected a whole number, got {_show(value)}")
-        if value <= 0:
-            raise self.fail(where, f"expected a positive whole number, got {value}")
-        return value
-
-    def string(self, value: Any, where: str) -> str:
-        if not isinstance(value, str):
-            raise self.fail(where, f"expected a string, got {_show(value)}")
-        return value
-
-    def point(self, value: Any, where: str) -> tuple[float, float]:
-        if not isinstance(value, list) or len(value) != 2:
-            raise self.fail(where, f"expected [x, y] in metres, got {_show(value)}")
-        return self.number(value[0], f"{where}[0]"), self.number(value[1], f"{where}[1]")
+        super().__init__(source, WorldError)
 
     def pose(self, value: Any, where: str, heading_required: bool = True) -> Pose:
         """{x, y, heading_deg} → Pose; a waypoint may leave its heading out (then θ is NaN)."""
         required = {"x", "y", "heading_deg"} if heading_required else {"x", "y"}
-        table = self.keys(value, where, required, _POSE_KEYS - required)
+        table = self.table(value, where, required, _POSE_KEYS - required)
         x = self.number(table["x"], f"{where}.x")
         y = self.number(table["y"], f"{where}.y")
         if "heading_deg" not in table:
@@ -345,15 +300,10 @@ class _Reader:
         return Pose(x, y, wrap_angle(math.radians(heading)))
 
 
-def _show(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
 def world_from_dict(data: dict, source: str = "<dict>", default_name: str = "world") -> World:
     """Validate a parsed world table and build the :class:`World`."""
     read = _Reader(source)
-    read.keys(data, "", {"bounds", "start", "goal"}, _TOP_KEYS)
+    read.table(data, "", {"bounds", "start", "goal"}, _TOP_KEYS)
     name = read.string(data.get("name", default_name), "name")
     description = read.string(data.get("description", ""), "description")
     robot_name = read.string(data.get("robot", "e-puck"), "robot")
@@ -364,7 +314,7 @@ def world_from_dict(data: dict, source: str = "<dict>", default_name: str = "wor
 
     bounds_value = data["bounds"]
     if not isinstance(bounds_value, list) or len(bounds_value) != 4:
-        raise read.fail("bounds", f"expected [xmin, ymin, xmax, ymax] in metres, got {_show(bounds_value)}")
+        raise read.fail("bounds", f"expected [xmin, ymin, xmax, ymax] in metres, got {short_repr(bounds_value)}")
     bounds = tuple(read.number(v, f"bounds[{i}]") for i, v in enumerate(bounds_value))
     if bounds[2] <= bounds[0] or bounds[3] <= bounds[1]:
         raise read.fail("bounds", f"expected xmax > xmin and ymax > ymin, got {list(bounds)}")
@@ -372,14 +322,14 @@ def world_from_dict(data: dict, source: str = "<dict>", default_name: str = "wor
     settings = _read_settings(read, data.get("settings", {}))
     obstacles_value = data.get("obstacles", [])
     if not isinstance(obstacles_value, list):
-        raise read.fail("obstacles", f"expected an array of tables ([[obstacles]]), got {_show(obstacles_value)}")
+        raise read.fail("obstacles", f"expected an array of tables ([[obstacles]]), got {short_repr(obstacles_value)}")
     obstacles = tuple(_read_obstacle(read, o, i) for i, o in enumerate(obstacles_value))
 
     start = read.pose(data["start"], "start")
     goal = read.pose(data["goal"], "goal")
     waypoints_value = data.get("waypoints", [])
     if not isinstance(waypoints_value, list):
-        raise read.fail("waypoints", f"expected an array of {{x, y[, heading_deg]}} tables, got {_show(waypoints_value)}")
+        raise read.fail("waypoints", f"expected an array of {{x, y[, heading_deg]}} tables, got {short_repr(waypoints_value)}")
     waypoints = tuple(read.pose(w, f"waypoints[{i}]", heading_required=False) for i, w in enumerate(waypoints_value))
 
     world = World(
@@ -405,13 +355,13 @@ def world_from_dict(data: dict, source: str = "<dict>", default_name: str = "wor
 
 
 def _read_settings(read: _Reader, value: Any) -> WorldSettings:
-    table = read.keys(value, "settings", set(), set(_SETTINGS_TYPES))
+    table = read.table(value, "settings", set(), set(_SETTINGS_TYPES))
     values: dict[str, Any] = {}
     for key, kind in _SETTINGS_TYPES.items():
         if key in table:
             where = f"settings.{key}"
             if kind is int:
-                values[key] = read.integer(table[key], where)
+                values[key] = read.integer(table[key], where, minimum=1)
             elif key in ("encoder_noise", "safety_margin"):
                 values[key] = read.number(table[key], where, nonnegative=True)
             else:
@@ -425,12 +375,12 @@ def _read_settings(read: _Reader, value: Any) -> WorldSettings:
 def _read_obstacle(read: _Reader, value: Any, index: int) -> Obstacle:
     where = f"obstacles[{index}]"
     if not isinstance(value, dict):
-        raise read.fail(where, f"expected a table, got {_show(value)}")
+        raise read.fail(where, f"expected a table, got {short_repr(value)}")
     kind = value.get("type")
     if kind not in OBSTACLE_KINDS:
-        raise read.fail(f"{where}.type", f"expected one of {', '.join(OBSTACLE_KINDS)}, got {_show(kind)}")
+        raise read.fail(f"{where}.type", f"expected one of {', '.join(OBSTACLE_KINDS)}, got {short_repr(kind)}")
     required, optional = _OBSTACLE_KEYS[kind]
-    read.keys(value, where, required, optional)
+    read.table(value, where, required, optional)
     name = read.string(value.get("name", ""), f"{where}.name")
     common = dict(kind=kind, index=index, name=name)
 
@@ -464,7 +414,7 @@ def _read_obstacle(read: _Reader, value: Any, index: int) -> Obstacle:
     # polygon
     points_value = value["points"]
     if not isinstance(points_value, list) or len(points_value) < 3:
-        raise read.fail(f"{where}.points", f"expected at least three [x, y] points, got {_show(points_value)}")
+        raise read.fail(f"{where}.points", f"expected at least three [x, y] points, got {short_repr(points_value)}")
     points = np.array([read.point(p, f"{where}.points[{i}]") for i, p in enumerate(points_value)])
     area = polygon_area(points)
     if abs(area) < 1e-10:

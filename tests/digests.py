@@ -29,6 +29,13 @@ ARRAYS = ("t", "pose", "requested", "applied", "saturated", "encoders", "slip", 
           "contacts", "boxes")
 
 
+def _root() -> Path:
+    """The checkout whose ``sandbox`` is imported: paths in outputs are written relative to it."""
+    import sandbox
+
+    return Path(sandbox.__file__).resolve().parent.parent
+
+
 def _sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:16]
 
@@ -52,7 +59,7 @@ def _cli(argv: list[str]) -> str:
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         status = main(argv)
-    text = f"status {status}\n{out.getvalue()}\n{err.getvalue()}"
+    text = f"status {status}\n{out.getvalue()}\n{err.getvalue()}".replace(str(_root()), "<checkout>")
     return re.sub(r"in [0-9.]+ (ms|s) \(", "in … (", text)  # the planner's wall-clock time
 
 
@@ -66,7 +73,7 @@ def collect(tmp: Path) -> dict[str, str]:
     from sandbox.trajectory import Trajectory
     from sandbox.world import load_world
 
-    root = Path(labs.__file__).resolve().parent.parent
+    root = _root()
     digests: dict[str, str] = {}
     meta: dict[str, dict] = {}
     runs = {}
@@ -118,8 +125,9 @@ def collect(tmp: Path) -> dict[str, str]:
     for argv in (["worlds"], ["show", "maze"], ["drive", "empty"], ["lab", "list"], ["lab", "run", "1"],
                  ["lab", "run", "3"], ["lab", "check", "2"], ["demo", "--no-render"], ["lab", "show", "3"]):
         digests["cli " + " ".join(argv)] = _sha(_cli(argv).encode())
-    digests["meta (all runs)"] = _sha(json.dumps(meta, sort_keys=True, default=str).encode())
-    return dict(sorted(digests.items())) | {"_meta": json.dumps(meta, sort_keys=True, default=str)}
+    meta_text = json.dumps(meta, sort_keys=True, default=str).replace(str(_root()), "<checkout>")
+    digests["meta (all runs)"] = _sha(meta_text.encode())
+    return dict(sorted(digests.items())) | {"_meta": meta_text}
 
 
 def _at(rev: str, python: str) -> dict[str, str]:

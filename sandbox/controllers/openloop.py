@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import math
-
+from ..contracts import ContractError, wheel_commands
+from ..errors import InputError
 from ..robots import Robot
 from ..trajectory import Trajectory
 from ..world import World
@@ -12,25 +12,16 @@ from ..world import World
 DEMO_COMMANDS = "4,4,2;-2,2,1.2;5,3,4;4,4,2"
 
 
-class CommandListError(ValueError):
+class CommandListError(InputError):
     """A command list that cannot be read; the text names the entry and what was expected."""
 
 
-def parse_commands(text: str, robot: Robot) -> list[tuple[float, float, float]]:
+def parse_commands(text: str) -> list[tuple[float, float, float]]:
     """'left,right,seconds;…' → [(φ̇_L [rad/s], φ̇_R [rad/s], duration [s]), …]."""
-    commands = []
-    for i, part in enumerate(p for p in text.split(";") if p.strip()):
-        fields = part.split(",")
-        try:
-            left, right, duration = (float(f) for f in fields)
-        except ValueError:
-            raise CommandListError(f"--commands entry {i + 1} {part.strip()!r}: expected 'left,right,seconds' numbers") from None
-        if not all(math.isfinite(v) for v in (left, right, duration)) or duration <= 0:
-            raise CommandListError(f"--commands entry {i + 1} {part.strip()!r}: expected finite speeds and a positive duration")
-        commands.append((left, right, duration))
-    if not commands:
-        raise CommandListError("--commands: expected at least one 'left,right,seconds' entry")
-    return commands
+    try:
+        return list(wheel_commands(text))
+    except ContractError as exc:
+        raise CommandListError(f"--commands: {exc}") from None
 
 
 def run_open_loop(world: World, commands: list[tuple[float, float, float]], seed: int = 0,

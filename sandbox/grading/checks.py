@@ -31,11 +31,12 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .. import kinematics as K
+from ..contracts import NotPlain, finite_numbers, one_line, to_plain
 from ..geometry import Pose, wrap_angle
 from ..labs import Lab, LabError, LabRun, TestSpec, load_lab, load_solution, robot_dict, run_course, with_hidden_tests
 from ..robots import PRESETS
 from .protocol import (CallResult, created, describe_failure, exception_result, filename_of, is_not_implemented,
-                       load_error_of, one_line)
+                       load_error_of)
 
 TAU = 2.0 * math.pi
 
@@ -60,30 +61,6 @@ class _Tail(io.TextIOBase):
         self.total += len(s)
         self.text = (self.text + s)[-self.keep:]
         return len(s)
-
-
-class _NotPlain(Exception):
-    pass
-
-
-def _plain(value: Any, depth: int = 0) -> Any:
-    """What a JSON round trip would give: tuples → lists, numpy → floats and lists."""
-    if depth > 32:
-        raise _NotPlain("a value nested too deeply")
-    if value is None or isinstance(value, (bool, int, float, str)):
-        return value
-    if isinstance(value, (list, tuple)):
-        return [_plain(v, depth + 1) for v in value]
-    if isinstance(value, dict):
-        return {str(k): _plain(v, depth + 1) for k, v in value.items()}
-    if isinstance(value, np.ndarray):
-        if value.dtype.kind in "biuf":
-            return value.tolist()
-        return [_plain(v, depth + 1) for v in value.tolist()]
-    if isinstance(value, np.generic):
-        return value.item()
-    kind = type(value).__name__
-    raise _NotPlain(f"{'an' if kind[:1].lower() in 'aeiou' else 'a'} {kind}")
 
 
 class InProcessSubmission:
@@ -141,8 +118,8 @@ class InProcessSubmission:
         if not convert:
             return CallResult(True, value, None, "ok", None, tail.text)
         try:
-            return CallResult(True, _plain(value), None, "ok", None, tail.text)
-        except _NotPlain as exc:
+            return CallResult(True, to_plain(value), None, "ok", None, tail.text)
+        except NotPlain as exc:
             return CallResult(False, None, f"{exc}, not plain data (numbers, lists, dicts)", "bad_output", None,
                               tail.text)
 
@@ -293,15 +270,6 @@ def _close(a: float, b: float, atol: float = 1e-9, rtol: float = 1e-6) -> bool:
     return abs(a - b) <= atol + rtol * abs(b)
 
 
-def _numbers(value: Any, n: int) -> list[float] | None:
-    if not isinstance(value, list) or len(value) != n:
-        return None
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-        return None
-    out = [float(v) for v in value]
-    return out if all(math.isfinite(v) for v in out) else None
-
-
 def _vector_equal(a: Sequence[float], b: Sequence[float]) -> bool:
     return all(_close(x, y) for x, y in zip(a, b))
 
@@ -345,7 +313,7 @@ def _rd(rng: np.random.Generator) -> tuple[float, float]:
 def _vector_judge(reference: Callable, n: int, what: str) -> Callable[[tuple, Any], tuple[bool, str]]:
     def judge(args: tuple, value: Any) -> tuple[bool, str]:
         expected = list(reference(*args))
-        got = _numbers(value, n)
+        got = finite_numbers(value, n)
         if got is None:
             return False, f"expected {what}, {n} finite numbers: {_fmt(expected)}"
         return _vector_equal(got, expected), f"expected {_fmt(expected)}"
@@ -354,7 +322,7 @@ def _vector_judge(reference: Callable, n: int, what: str) -> Callable[[tuple, An
 
 def _variant(fn: Callable, n: int) -> Callable[[tuple, Any], bool]:
     def matches(args: tuple, value: Any) -> bool:
-        got = _numbers(value, n)
+        got = finite_numbers(value, n)
         return got is not None and _vector_equal(got, list(fn(*args)))
     return matches
 
@@ -427,7 +395,7 @@ def _odometry_judge(motion: Callable[..., tuple[float, float]]) -> Callable[[tup
         distance, turn = motion(*args)
         candidates = _integrators(args[0], distance, turn)
         expected = f"expected {_fmt([candidates[0][0], candidates[0][1], wrap_angle(candidates[0][2])])} (Euler)"
-        got = _numbers(value, 3)
+        got = finite_numbers(value, 3)
         if got is None:
             return False, expected + ": a pose [x, y, theta] of three finite numbers"
         if any(_pose_equal(got, c) for c in candidates):
@@ -442,7 +410,7 @@ def _odometry_judge(motion: Callable[..., tuple[float, float]]) -> Callable[[tup
 
 def _odometry_variant(motion: Callable[..., tuple[float, float]], transform: Callable | None = None):
     def matches(args: tuple, value: Any) -> bool:
-        got = _numbers(value, 3)
+        got = finite_numbers(value, 3)
         if got is None:
             return False
         distance, turn = motion(*args)
@@ -484,7 +452,7 @@ def _errors_reference(pose, goal) -> list[float]:
 
 def _errors_judge(args: tuple, value: Any) -> tuple[bool, str]:
     expected = _errors_reference(*args)
-    got = _numbers(value, 3)
+    got = finite_numbers(value, 3)
     if got is None:
         return False, f"expected (rho, alpha, eta), three finite numbers: {_fmt(expected)}"
     ok = (_close(got[0], expected[0]) and abs(got[1] - expected[1]) <= 1e-7 and abs(got[2] - expected[2]) <= 1e-7)
@@ -498,7 +466,7 @@ def _angle_is(value: float, *candidates: float) -> bool:
 
 def _component_mistake(index: int, variants: Callable[[list, list], tuple[float, ...]]):
     def matches(args: tuple, value: Any) -> bool:
-        got = _numbers(value, 3)
+        got = finite_numbers(value, 3)
         if got is None:
             return False
         expected = _errors_reference(*args)
@@ -515,7 +483,7 @@ def _bearing(pose, goal) -> float:
 
 
 def _no_wrap(args: tuple, value: Any) -> bool:
-    got = _numbers(value, 3)
+    got = finite_numbers(value, 3)
     if got is None:
         return False
     expected = _errors_reference(*args)
@@ -526,7 +494,7 @@ def _no_wrap(args: tuple, value: Any) -> bool:
 
 
 def _rho_squared(args: tuple, value: Any) -> bool:
-    got = _numbers(value, 3)
+    got = finite_numbers(value, 3)
     pose, goal = args
     return got is not None and _close(got[0], (goal[0] - pose[0]) ** 2 + (goal[1] - pose[1]) ** 2)
 
@@ -553,7 +521,7 @@ def play_kinematic(pose: Sequence[float], commands: Sequence[Sequence[float]], r
 def _three_parse(value: Any) -> list[list[float]] | None:
     if not isinstance(value, list) or len(value) != 3:
         return None
-    commands = [_numbers(c, 3) for c in value]
+    commands = [finite_numbers(c, 3) for c in value]
     if any(c is None or c[2] < 0 for c in commands):
         return None
     return commands  # type: ignore[return-value]
@@ -844,7 +812,7 @@ def _probe(submission, run: LabRun) -> str | None:
         drop = getattr(submission, "drop", None)
         if drop is not None:
             drop(made.value)
-        value = _numbers(result.value, 2) if result.ok else None
+        value = finite_numbers(result.value, 2) if result.ok else None
         if value is None:
             return None
         x_dot, _, theta_dot = K.forward_kinematics(value[0], value[1], r, d)

@@ -10,12 +10,13 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
+from ..errors import InputError
 from ..labs import LABS_DIR, load_lab, with_hidden_tests
 from .checks import run_checks
 from .isolation import IsolatedSubmission, Limits, SandboxError
 
 
-class GradingError(ValueError):
+class GradingError(InputError):
     """A grading request that cannot be carried out (bad lab, missing submission); one line."""
 
 

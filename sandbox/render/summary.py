@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .frame import COLORS, box_vertices, draw_plan, draw_pose_marker, draw_world, error_series, run_plan, run_robot
-from .frame import current_waypoints, reference_poses
+from .analysis import box_vertices, current_waypoints, error_series, reference_poses, run_plan, run_robot
+from .frame import COLORS, draw_plan, draw_pose_marker, draw_world
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
