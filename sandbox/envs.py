@@ -35,6 +35,7 @@ from .errors import InputError
 from .geometry import Pose, wrap_angle
 from .kinematics import pose_errors
 from .robots import get_robot
+from .runner import goal_reached
 from .sim import Simulation
 from .trajectory import Trajectory
 from .world import WORLDS_DIR, World, load_world
@@ -371,8 +372,7 @@ class _SandboxEnv(gym.Env):
             self._odometry.update(obs.encoders)
 
         pose = self._sim.true_pose
-        rho, _, eta = pose_errors(pose, goal)
-        success = rho <= self.position_tolerance and abs(eta) <= self.heading_tolerance
+        success = goal_reached(pose, goal, self.position_tolerance, self.heading_tolerance)
         cost = self._cost_to_go(pose)
         reward = (self._cost - cost) - self.step_penalty
         self._cost = cost
