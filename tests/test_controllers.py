@@ -207,3 +207,45 @@ def test_waypoint_follower_respects_the_time_limit(empty):
     result = run_controller(world, follower, time_limit=3.0)
     assert result.outcome == "timeout" and not result.reached
     assert result.trajectory.duration == pytest.approx(3.0, abs=0.06)
+
+
+# A narrow hairpin (out along one 13 cm lane, back along the other) and an about-turn (start facing
+# away from the goal, finish facing back): long turns on the spot, where a slow robot's progress
+# check used to see no progress and give up.
+TURNING_COURSES = {
+    "hairpin": """
+name = "hairpin"
+bounds = [0.0, 0.0, 1.0, 0.28]
+start = { x = 0.1, y = 0.065, heading_deg = 180 }
+goal = { x = 0.1, y = 0.215, heading_deg = 0 }
+[[obstacles]]
+type = "wall"
+from = [0.0, 0.14]
+to = [0.85, 0.14]
+thickness = 0.02
+""",
+    "about-turn": """
+name = "about-turn"
+bounds = [0.0, 0.0, 0.6, 0.3]
+start = { x = 0.1, y = 0.15, heading_deg = 180 }
+goal = { x = 0.5, y = 0.15, heading_deg = 180 }
+[settings]
+time_limit = 60.0
+""",
+}
+
+
+@pytest.mark.parametrize("robot", ["sparki", "turtlebot3-burger"])
+def test_slow_turns_are_progress_not_stuck(robot, tmp_path):
+    """The follower and the lab-4 reference share the progress check: neither gives up mid-turn."""
+    from sandbox.labs import run_lab
+    from sandbox.pipeline import plan_and_follow
+
+    for name, text in TURNING_COURSES.items():
+        path = tmp_path / f"{name}.toml"
+        path.write_text(text)
+        world = load_world(path).fitted_to(robot)
+        course = plan_and_follow(world)
+        assert course.run.outcome == "reached" and course.run.collisions == 0, (robot, name, course.run.message)
+        reference = run_lab(4, world=world)
+        assert reference.outcome == "reached" and reference.collisions == 0, (robot, name, reference.outcome)

@@ -28,8 +28,8 @@ MIN_TURN_RATE_FRACTION = 0.05
 PASS_DISTANCE = 0.01  # [m] a gentle pass-through waypoint counts as passed within this
 SLOW_DOWN_DISTANCE = 0.06  # [m] approach a sharp corner like a goal from this distance
 SHARP_TURN = 0.35  # [rad] a change of direction above this is a sharp corner
-STUCK_TIME = 6.0  # [s] without getting STUCK_PROGRESS closer → stuck
-STUCK_PROGRESS = 0.01  # [m]
+STUCK_TIME = 6.0  # [s] without STUCK_PROGRESS less left to do → stuck
+STUCK_PROGRESS = 0.01  # [m] of distance, or of turning at the robot's own turn rate
 
 
 def wrap(angle):
@@ -157,6 +157,22 @@ class WaypointController:
         h2 = math.atan2(c[1] - b[1], c[0] - b[0])
         return abs(wrap(h2 - h1)) > SHARP_TURN
 
+    def _remaining(self, pose, target, final, distance):
+        """What is left of this leg [m]: the distance plus the turning still needed, a radian
+        weighing what the robot drives in the time it takes to turn it (v_max / ω_max). So a
+        slow robot turning on the spot makes progress. Far off, the turning is the bearing
+        error plus (for the goal) the turn from the arrival direction to the goal heading; close
+        to the goal it is the heading error, never more than the far measure."""
+        has_heading = final and target[2] is not None
+        if has_heading and distance < 2 * LEAVE_DISTANCE:
+            turn = abs(wrap(target[2] - pose[2]))
+        else:
+            bearing = math.atan2(target[1] - pose[1], target[0] - pose[0])
+            turn = abs(wrap(bearing - pose[2]))
+            if has_heading:
+                turn += abs(wrap(target[2] - bearing))
+        return distance + turn * self.v_max / self.w_max
+
     def step(self, obs):
         pose = self._pose(obs)
         if self.previous is None:
@@ -171,9 +187,7 @@ class WaypointController:
         final = self.index == last
         target = self.target
         distance = math.hypot(target[0] - pose[0], target[1] - pose[1])
-        # progress: closer to the waypoint, or (once there) closer to the goal heading
-        heading_error = abs(wrap(target[2] - pose[2])) if final and target[2] is not None else 0.0
-        progress = distance + (heading_error * STUCK_PROGRESS / 0.05 if distance < 2 * LEAVE_DISTANCE else 0.0)
+        progress = self._remaining(pose, target, final, distance)
         if progress < self.best - STUCK_PROGRESS:
             self.best, self.best_time = progress, obs["t"]
         elif obs["t"] - self.best_time > STUCK_TIME:

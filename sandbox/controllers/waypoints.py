@@ -1,7 +1,8 @@
 """A state machine that drives the feedback controller through a series of waypoints.
 
 States: ``driving`` (towards waypoint i), ``arrived`` (the last waypoint reached in position and
-heading), ``stuck`` (no progress towards the current waypoint for ``stuck_time``). The goal
+heading), ``stuck`` (no progress towards the current waypoint for ``stuck_time``: neither
+closer to it nor turned further towards it, see :meth:`WaypointFollower._remaining`). The goal
 criterion per waypoint: intermediate waypoints are passed in position only (within
 ``pass_distance``, or once the robot crosses the line through the waypoint square to its
 segment); the last is reached in position and heading, by the go-to-pose law.
@@ -22,8 +23,8 @@ class WaypointSettings:
     pass_distance: float = 0.01  # [m] a gentle intermediate waypoint counts as passed within this
     slow_down_distance: float = 0.06  # [m] approach sharp corners slowly from this distance
     sharp_turn: float = 0.35  # [rad] a change of direction above this is a sharp corner
-    stuck_time: float = 6.0  # [s] without getting `stuck_progress` closer → stuck
-    stuck_progress: float = 0.01  # [m]
+    stuck_time: float = 6.0  # [s] without `stuck_progress` less left to do → stuck
+    stuck_progress: float = 0.01  # [m] of distance, or of turning at the robot's turn rate
 
 
 class WaypointFollower:
@@ -74,6 +75,26 @@ class WaypointFollower:
         h2 = math.atan2(c.y - b.y, c.x - b.x)
         return abs(math.remainder(h2 - h1, 2 * math.pi)) > self.settings.sharp_turn
 
+    def _remaining(self, pose: Pose, target: Pose, final: bool, distance: float) -> float:
+        """What is left to do on this leg [m]: the distance, plus the turning still needed counted
+        at the robot's own turn rate (a radian weighs what the robot drives while turning it,
+        v_max / ω_max), so a slow robot turning on the spot is making progress, not stuck.
+
+        Far from the waypoint the turning is the bearing error α plus, for the goal, the turn
+        from the arrival direction to the goal heading; close to the goal it is the heading
+        error η. By the triangle inequality the close measure is never larger, so entering the
+        goal's neighbourhood never makes the progress look worse.
+        """
+        has_heading = final and not math.isnan(target.theta)
+        if has_heading and distance < 2 * self.gains.leave_distance:
+            turn = abs(math.remainder(target.theta - pose.theta, 2 * math.pi))
+        else:
+            bearing = math.atan2(target.y - pose.y, target.x - pose.x)
+            turn = abs(math.remainder(bearing - pose.theta, 2 * math.pi))
+            if has_heading:
+                turn += abs(math.remainder(target.theta - bearing, 2 * math.pi))
+        return distance + turn * self.robot.max_speed / self.robot.max_yaw_rate
+
     def step(self, obs) -> tuple[float, float]:
         pose = self.odometry.update(obs.encoders) if self.odometry is not None else obs.pose
         if self.done:
@@ -86,9 +107,7 @@ class WaypointFollower:
         final = self.index == last_index
         target = self.target
         distance = math.hypot(target.x - pose.x, target.y - pose.y)
-        # progress: closer to the waypoint, or — once there — closer to the goal heading
-        heading_error = abs(math.remainder(target.theta - pose.theta, 2 * math.pi)) if final and not math.isnan(target.theta) else 0.0
-        progress = distance + (heading_error * self.settings.stuck_progress / 0.05 if distance < 2 * self.gains.leave_distance else 0.0)
+        progress = self._remaining(pose, target, final, distance)
         if progress < self._best - self.settings.stuck_progress:
             self._best, self._best_time = progress, obs.t
         elif obs.t - self._best_time > self.settings.stuck_time:
