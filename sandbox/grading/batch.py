@@ -23,6 +23,7 @@ from typing import Callable, Iterable
 
 from ..labs import load_lab
 from .grade import GradingError, grade_submission, submission_digest, submission_name
+from .class_report import ClassReport, write_class_report
 from .report import text_report, write_atomic, write_json
 
 
@@ -41,6 +42,7 @@ class BatchResult:
     graded: int  # graded in this call
     skipped: int  # already graded before (resumed)
     failed: int  # the grader itself failed on these (recorded with the reason)
+    report: "ClassReport | None" = None  # the class report written beside the gradebook
 
 
 def find_submissions(folder: Path) -> list[Path]:
@@ -89,6 +91,7 @@ def already_graded(out: Path, job: Job) -> bool:
 
 def grade_job(lab_name: int | str | Path, job: Job, hidden_dir: str | None, isolation: str, figures: str | None) -> dict:
     """Grade one job (runs in a worker process). A grader failure becomes a record, not a crash."""
+    started = time.perf_counter()
     try:
         record = grade_submission(lab_name, job.path, hidden_dir=hidden_dir, isolation=isolation, figures_dir=figures)
     except Exception as exc:  # the batch goes on; the record says why
@@ -97,6 +100,7 @@ def grade_job(lab_name: int | str | Path, job: Job, hidden_dir: str | None, isol
                   "max_score": lab.points, "tests": [], "passed": False,
                   "error": f"{type(exc).__name__}: {exc}"}
     record["key"] = job.key
+    record["grading_seconds"] = round(time.perf_counter() - started, 2)  # measured, not part of the grade
     return record
 
 
@@ -111,6 +115,17 @@ def remove_stale_temporaries(out: Path) -> None:
     if out.is_dir():
         for stale in out.rglob(".*.tmp"):
             stale.unlink(missing_ok=True)
+
+
+def previous_scores(out: Path, jobs: Iterable[Job]) -> dict[str, float]:
+    """The scores in the records these jobs will replace (a regrade), by submission."""
+    scores = {}
+    for job in jobs:
+        try:
+            scores[job.name] = float(json.loads(_record_path(out, job.name).read_text())["score"])
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+    return scores
 
 
 def write_gradebook(out: Path, jobs: list[Job]) -> Path:
@@ -158,11 +173,15 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
                 isolation: str = "auto", figures: bool = True, backend: str = "local", scheduler: str | None = None,
                 progress: bool | None = None, on_record: Callable[[dict], None] | None = None) -> BatchResult:
     """Grade every submission in ``folder`` into ``out`` (reports/, figures/, gradebook.csv)."""
+    if scheduler is not None and backend != "dask":
+        raise GradingError(f"--scheduler {scheduler}: expected only with --backend dask")
     lab = load_lab(lab)
     out = Path(out)
     remove_stale_temporaries(out)
     all_jobs = plan_jobs(lab, find_submissions(Path(folder)), hidden_dir)
     todo = [job for job in all_jobs if not already_graded(out, job)]
+    previous = previous_scores(out, todo)
+    spec_digest = lab_digest(lab, hidden_dir)
     skipped = len(all_jobs) - len(todo)
     hidden = str(hidden_dir) if hidden_dir else None
     figures_dir = str(out / "figures") if figures else None
@@ -172,6 +191,7 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
     def finish(record: dict) -> None:
         nonlocal failed
         failed += bool(record.get("error"))
+        record["spec_digest"] = spec_digest  # a changed spec changes every key: everyone is regraded
         save_record(out, record)
         bar.advance(record["submission"])
         if on_record is not None:
@@ -196,4 +216,6 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
             for future in as_completed(futures):
                 finish(future.result())
     gradebook = write_gradebook(out, all_jobs)
-    return BatchResult(gradebook, len(todo), skipped, failed)
+    records = [json.loads(_record_path(out, job.name).read_text()) for job in all_jobs]
+    report = write_class_report(out, records, previous, figure=figures) if records else None
+    return BatchResult(gradebook, len(todo), skipped, failed, report)

@@ -50,6 +50,9 @@ def cmd_grade_batch(args: argparse.Namespace) -> int:
     print(f"gradebook: {result.gradebook} ({result.graded} graded now, {result.skipped} already graded"
           f"{f', {result.failed} could not be graded (see their reports)' if result.failed else ''})")
     print(f"reports:   {Path(args.out) / 'reports'}")
+    if result.report is not None:
+        print(result.report.text)
+        print("class report: " + ", ".join(str(f) for f in result.report.files))
     return 0
 
 

@@ -16,6 +16,24 @@ from __future__ import annotations
 from typing import Callable, Sequence
 
 
+CONNECT_TIMEOUT = 5.0  # [s] to reach a scheduler given by address before saying it cannot be reached
+
+
+def _connect(client_class, scheduler: str):
+    """A client of the scheduler at ``scheduler``; one line (GradingError) when it cannot be reached."""
+    from .grade import GradingError
+
+    try:
+        return client_class(scheduler, timeout=CONNECT_TIMEOUT)
+    except (ValueError, TypeError) as exc:
+        raise GradingError(f"--scheduler {scheduler}: expected a Dask scheduler address like tcp://HOST:8786 "
+                           f"({' '.join(str(exc).split())})") from None
+    except (OSError, TimeoutError) as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise GradingError(f"--scheduler {scheduler}: expected a reachable Dask scheduler, none answered "
+                           f"within {CONNECT_TIMEOUT:g} s ({reason})") from None
+
+
 def run_on_dask(jobs: Sequence, args: tuple, finish: Callable[[dict], None], scheduler: str | None = None,
                 workers: int = 2) -> None:
     """Grade ``jobs`` on the Dask cluster at ``scheduler`` (e.g. tcp://10.0.0.5:8786), or on a local
@@ -33,7 +51,9 @@ def run_on_dask(jobs: Sequence, args: tuple, finish: Callable[[dict], None], sch
     if scheduler is None:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address=None, worker_dashboard_address=None)
-    client = Client(cluster if cluster is not None else scheduler)
+        client = Client(cluster)
+    else:
+        client = _connect(Client, scheduler)
     try:
         lab_name, *rest = args
         futures = [client.submit(grade_job, lab_name, job, *rest, key=f"grade-{job.name}-{job.key[:16]}",
