@@ -276,7 +276,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         status = args.func(args)
     except InputError as exc:
         print(f"sandbox {args.command}: {exc}", file=sys.stderr)
-        status = EXIT_BAD_INPUT
+        status = getattr(exc, "exit_status", EXIT_BAD_INPUT)  # 3: the instructor's side is at fault
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         status = 130

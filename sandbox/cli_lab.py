@@ -3,8 +3,9 @@ check a solution against the lab's public tests.
 
 Registered into the main parser by :func:`register`. Bad input (an unknown lab, a missing file,
 a solution that does not import or fails while running) raises :class:`sandbox.labs.LabError`,
-which ``sandbox.cli`` prints as one line with exit status 2. ``lab check`` exits 0 when every
-public test passes and 1 otherwise.
+which ``sandbox.cli`` prints as one line with exit status 2. ``lab check`` keeps ``grade``'s exit
+contract (:mod:`sandbox.grading.cli`): 0 every test passed, 1 not (a file that does not load
+too: it is graded 0, the reason in the report), 2 bad input, 3 the instructor's side at fault.
 """
 
 from __future__ import annotations
@@ -235,13 +236,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from .grading.checks import InProcessSubmission, run_checks
-    from .labs import LabError, load_lab
+    from .labs import load_lab
 
     lab = load_lab(args.lab)
     path = args.solution or lab.solution_path
-    submission = InProcessSubmission(path)
-    if submission.load_error:
-        raise LabError(submission.load_error)
+    submission = InProcessSubmission(path)  # a file that does not load is graded 0, the reason in the report
     hidden = args.hidden or args.hidden_dir is not None
     report = run_checks(lab, submission, include_hidden=hidden, hidden_dir=args.hidden_dir)
     if args.json:

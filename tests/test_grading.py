@@ -32,6 +32,7 @@ from pathlib import Path
 import pytest
 from classic_mistakes import CLASSIC_MISTAKES
 
+from sandbox.grading.autograder import make_autograder
 from sandbox.grading.batch import grade_batch
 from sandbox.grading.checks import run_checks
 from sandbox.grading.grade import GradingError, grade_submission
@@ -503,12 +504,12 @@ def test_cli_report_json_and_gradescope(tmp_path, hidden):
 
 def test_cli_mistake_and_template(tmp_path):
     run = sandbox_cli("grade", "2", str(MISTAKES / "lab2_atan.py"), "--no-figures")
-    assert run.returncode == 0, run.stderr
+    assert run.returncode == 1, run.stderr  # graded, not full marks
     assert "FAIL  pose_errors" in run.stdout and "recognised mistake: atan" in run.stdout
     assert "hint: use math.atan2" in run.stdout
     run = sandbox_cli("grade", "1", str(load_lab(1).template_path), "--gradescope", "--out",
                       str(tmp_path / "results.json"), "--no-figures")
-    assert run.returncode == 0, run.stderr
+    assert run.returncode == 1, run.stderr
     assert "not implemented" in run.stdout and "score 0 / 100" in run.stdout
     results = json.loads((tmp_path / "results.json").read_text())
     assert results["score"] == 0 and all(t["status"] == "failed" for t in results["tests"])
@@ -520,7 +521,7 @@ def test_cli_same_submission_twice_gives_identical_reports(tmp_path):
     for k in (1, 2):
         run = sandbox_cli("grade", "2", str(MISTAKES / "lab2_atan.py"), "--json", str(tmp_path / f"{k}.json"),
                           "--gradescope", "--out", str(tmp_path / f"gs{k}.json"), "--no-figures")
-        assert run.returncode == 0, run.stderr
+        assert run.returncode == 1, run.stderr
         outputs.append(run.stdout.split("JSON report:")[0])
     assert (tmp_path / "1.json").read_bytes() == (tmp_path / "2.json").read_bytes()
     assert outputs[0] == outputs[1]
@@ -536,7 +537,7 @@ def test_cli_a_submission_cannot_write_the_results_file(tmp_path):
     path = materialize("lab3_writes_results", tmp_path, {"@RESULTS@": str(results), "@GRADER_DIR@": str(grader_dir)})
     run = sandbox_cli("grade", "3", str(path), "--gradescope", "--out", str(results), "--json",
                       str(tmp_path / "record.json"), "--no-figures")
-    assert run.returncode == 0, run.stderr
+    assert run.returncode == 1, run.stderr
     record = json.loads((tmp_path / "record.json").read_text())
     written = json.loads(results.read_text())
     assert written["score"] == record["score"] == 0 and written["tests"]  # the grader's, not the fake
@@ -592,12 +593,11 @@ def test_make_autograder_builds_the_bundle_gradescope_expects(bundle, tmp_path, 
             "labs/lab2_ik_three_command/lab.toml", "worlds/empty.toml",
             "hidden/lab2_ik_three_command.toml"} <= names
     assert not [n for n in names if "__pycache__" in n or n.endswith(".pyc")]
-    assert "sandbox grade 2 " in run_autograder and "--gradescope" in run_autograder
+    assert "sandbox grade labs/lab2_ik_three_command " in run_autograder and "--gradescope" in run_autograder
     assert "results/results.json" in run_autograder and "--hidden" in run_autograder
     assert "pip install" in setup and "-e /autograder/source" in setup
     # the same sources give the same bundle, byte for byte
-    again = tmp_path / "again.zip"
-    assert sandbox_cli("grade", "--make-autograder", "2", str(again), "--hidden", str(hidden)).returncode == 0
+    again = make_autograder(2, tmp_path / "again.zip", hidden, self_check=False)  # the CLI's build checked it
     assert again.read_bytes() == bundle.read_bytes()
 
 

@@ -407,14 +407,14 @@ def test_cli_lab_check_template_fails_with_hints():
 
 
 def test_cli_bad_input_exits_2_with_one_line():
-    for args in (("run", "9"), ("check", "1", "--solution", "tests/mistakes/syntax_error.py"),
-                 ("run", "1", "--solution", "no/such/file.py")):
+    for args in (("run", "9"), ("run", "1", "--solution", "no/such/file.py")):
         done = _sandbox(*args)
         assert done.returncode == 2, (args, done.stdout, done.stderr)
         assert len(done.stderr.strip().splitlines()) == 1 and done.stderr.startswith("sandbox lab: ")
         assert "Traceback" not in done.stderr
-    assert "syntax_error.py, line 5: SyntaxError" in _sandbox("check", "1", "--solution",
-                                                             "tests/mistakes/syntax_error.py").stderr
+    # a file that does not load is graded (0 points, the reason in the report): exit 1, as `grade`
+    broken = _sandbox("check", "1", "--solution", "tests/mistakes/syntax_error.py")
+    assert broken.returncode == 1 and "syntax_error.py, line 5: SyntaxError" in broken.stdout, broken.stderr
 
 
 def test_cli_list_show_and_step():

@@ -7,7 +7,13 @@ results go to ``/autograder/results/results.json``.
 
 from __future__ import annotations
 
+import json
+import os
+import shutil
 import stat
+import subprocess
+import sys
+import tempfile
 import zipfile
 from pathlib import Path
 
@@ -44,13 +50,25 @@ RUN_AUTOGRADER = """#!/usr/bin/env bash
 # AUTOGRADER_ROOT points it elsewhere, to try the bundle locally).
 set -uo pipefail
 root="${{AUTOGRADER_ROOT:-/autograder}}"
+results="$root/results/results.json"
 mkdir -p "$root/results"
-cd "$root/source" || exit 1
+cd "$root/source" || exit 3
 "$root/venv/bin/python" -m sandbox grade {lab} "$root/submission" --gradescope \\
-    --out "$root/results/results.json" --no-figures{hidden}
+    --out "$results" --no-figures{hidden}
 status=$?
-# exit 2 means the submission (not the grader) was at fault: the results file says why
-[ "$status" -le 2 ] || exit "$status"
+case "$status" in
+    0|1) exit 0 ;;  # graded: full marks, or not
+    2) exit 0 ;;    # the submission could not be graded (no .py file, ...): the results file says why
+    3) echo "run_autograder: the instructor's side is at fault, not the student's (the reason is above" \\
+            "and in results.json)" >&2
+       exit 3 ;;
+esac
+# anything else: the grader did not finish; the student must still read that it is not their fault
+cat > "$results" <<'JSON'
+{{"score": 0.0, "output": "Grading failed through no fault of yours: the autograder stopped unexpectedly. Your instructor can see why and will regrade your submission.", "visibility": "visible", "stdout_visibility": "hidden", "tests": []}}
+JSON
+echo "run_autograder: the grader stopped with exit status $status" >&2
+exit "$status"
 """
 
 _INCLUDE = ("pyproject.toml", "README.md", "sandbox", "worlds", "labs")
@@ -68,9 +86,15 @@ def _regular(name: str) -> zipfile.ZipInfo:
     return info
 
 
-def make_autograder(lab, out_zip: str | Path, hidden_dir: str | Path | None = None) -> Path:
-    """Write the bundle for ``lab`` to ``out_zip``; hidden courses go in ``hidden/`` inside it."""
+def make_autograder(lab, out_zip: str | Path, hidden_dir: str | Path | None = None, self_check: bool = True) -> Path:
+    """Write the bundle for ``lab`` to ``out_zip``; hidden courses go in ``hidden/`` inside it.
+
+    With ``self_check`` (what ``sandbox grade --make-autograder`` does) the bundle is first
+    unpacked into a scratch Gradescope layout and made to grade the lab's reference solution; the
+    zip is written only when the reference gets full marks, else :class:`InstructorError` says why.
+    """
     from ..labs import load_lab
+    from .grade import InstructorError
 
     lab = load_lab(lab)
     if hidden_dir is not None and not Path(hidden_dir).is_dir():
@@ -79,24 +103,86 @@ def make_autograder(lab, out_zip: str | Path, hidden_dir: str | Path | None = No
         raise GradingError(f"{hidden_dir}: --hidden: expected a folder of hidden courses")
     out_zip = Path(out_zip)
     out_zip.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".autograder-", dir=out_zip.parent) as scratch:
+        draft = Path(scratch) / out_zip.name
+        _write_bundle(lab, draft, hidden_dir)
+        if self_check:
+            problem = check_bundle(draft, lab)
+            if problem:
+                raise InstructorError(f"{out_zip}: not written: {problem}")
+        os.replace(draft, out_zip)
+    return out_zip
+
+
+def _lab_folder_in_bundle(lab) -> str:
+    """The lab's folder inside the bundle: ``labs/<slug>``, for a lab outside the repository too."""
+    return f"labs/{lab.directory.name}"
+
+
+def _write_bundle(lab, out_zip: Path, hidden_dir: str | Path | None) -> None:
     hidden_arg = ' --hidden "$root/source/hidden"' if hidden_dir else ""
+    lab_folder = _lab_folder_in_bundle(lab)
     with zipfile.ZipFile(out_zip, "w", zipfile.ZIP_DEFLATED) as bundle:
         # fixed timestamps: the same sources give the same bundle
         def add_text(name: str, text: str, executable: bool = False) -> None:
             info = _regular(name)
             bundle.writestr(_executable(info) if executable else info, text)
 
-        add_text("setup.sh", SETUP_SH, executable=True)
-        add_text("run_autograder", RUN_AUTOGRADER.format(lab=lab.number, hidden=hidden_arg), executable=True)
-        for top in _INCLUDE:
-            base = ROOT / top
+        def add_tree(base: Path, prefix: str, skip: str | None = None) -> None:
             files = [base] if base.is_file() else sorted(p for p in base.rglob("*") if p.is_file())
             for f in files:
-                if "__pycache__" in f.parts or f.suffix == ".pyc":
+                name = f"{prefix}/{f.relative_to(base)}" if base.is_dir() else prefix
+                if "__pycache__" in f.parts or f.suffix == ".pyc" or (skip and name.startswith(skip + "/")):
                     continue
-                bundle.writestr(_regular(str(f.relative_to(ROOT))), f.read_bytes())
+                bundle.writestr(_regular(name), f.read_bytes())
+
+        add_text("setup.sh", SETUP_SH, executable=True)
+        add_text("run_autograder", RUN_AUTOGRADER.format(lab=lab_folder, hidden=hidden_arg), executable=True)
+        for top in _INCLUDE:
+            # a lab folder from outside the repository replaces a built-in one of the same name
+            add_tree(ROOT / top, top, skip=lab_folder if top == "labs" else None)
+        add_tree(lab.directory, lab_folder)
         if hidden_dir:
-            hidden = Path(hidden_dir)
-            for f in sorted(p for p in hidden.rglob("*") if p.is_file()):
-                bundle.writestr(_regular(f"hidden/{f.relative_to(hidden)}"), f.read_bytes())
-    return out_zip
+            add_tree(Path(hidden_dir), "hidden")
+
+
+def _scratch_python(venv: Path) -> None:
+    """``venv/bin/python`` for a scratch layout: this virtual environment, or this interpreter."""
+    if sys.prefix != sys.base_prefix:  # a venv: link all of it, so its site-packages come along
+        venv.symlink_to(Path(sys.prefix), target_is_directory=True)
+    else:
+        (venv / "bin").mkdir(parents=True)
+        (venv / "bin" / "python").symlink_to(sys.executable)
+
+
+def check_bundle(bundle: str | Path, lab) -> str | None:
+    """Unpack ``bundle`` into a scratch Gradescope layout (``AUTOGRADER_ROOT``, with this Python
+    standing in for setup.sh's venv), run its ``run_autograder`` on the lab's reference solution
+    and return what went wrong (one line), or None when the reference gets full marks."""
+    with tempfile.TemporaryDirectory(prefix="autograder-check-") as scratch:
+        root = Path(scratch)
+        source = root / "source"
+        with zipfile.ZipFile(bundle) as z:
+            z.extractall(source)
+            for info in z.infolist():
+                os.chmod(source / info.filename, info.external_attr >> 16 & 0o777)
+        (root / "submission").mkdir()
+        shutil.copy(source / _lab_folder_in_bundle(lab) / lab.solution_path.name, root / "submission" / "solution.py")
+        _scratch_python(root / "venv")
+        env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+        env["AUTOGRADER_ROOT"] = str(root)
+        run = subprocess.run([str(source / "run_autograder")], cwd=root, env=env, capture_output=True, text=True)
+        said = " ".join((run.stderr.strip().splitlines() or [""])[0].split())
+        try:
+            results = json.loads((root / "results" / "results.json").read_text())
+        except (OSError, ValueError):
+            return f"the bundle wrote no results grading the lab's reference (exit status {run.returncode}: {said})"
+        failed = [t for t in results.get("tests", []) if t.get("status") != "passed"]
+        if run.returncode != 0 or failed or not results.get("tests"):
+            total = sum(t.get("max_score", 0) for t in results.get("tests", []))
+            first = failed[0] if failed else {}
+            reason = " ".join(str(first.get("output") or said or results.get("output", "")).split())[:240]
+            where = f"{first['name']}: " if first.get("name") else ""
+            return (f"the bundle grades the lab's own reference {results.get('score', 0):g} of {total:g} "
+                    f"(exit status {run.returncode}); {where}{reason}")
+    return None

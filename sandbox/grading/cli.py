@@ -1,10 +1,58 @@
-"""The ``sandbox grade`` and ``sandbox grade-batch`` commands."""
+"""The ``sandbox grade`` and ``sandbox grade-batch`` commands.
+
+Exit status of ``grade`` (and of ``lab check``): 0 every test passed; 1 graded, not full marks (a
+file that does not load is graded too: 0 points, the reason in the report); 2 the command could
+not run (a bad option, a missing file); 3 the instructor's side is at fault (a bad spec or course).
+"""
 
 from __future__ import annotations
 
 import argparse
 import time
 from pathlib import Path
+
+EXIT_PASSED, EXIT_NOT_FULL_MARKS = 0, 1
+GRADESCOPE_ROOT = Path("/autograder")  # Gradescope's layout: source/, submission/, results/
+
+
+def gradescope_results_path(out: str | None, root: Path = GRADESCOPE_ROOT) -> Path:
+    """Where ``--gradescope`` writes: ``--out``, or Gradescope's own results file when this runs
+    inside Gradescope's layout (``/autograder/source`` and ``/autograder/submission``)."""
+    from .grade import GradingError
+
+    if out:
+        return Path(out)
+    if (root / "source").is_dir() and (root / "submission").is_dir():
+        return root / "results" / "results.json"
+    raise GradingError(f"--gradescope: expected --out FILE (this is not Gradescope's layout: no "
+                       f"{root / 'source'} and {root / 'submission'})")
+
+
+def _gradescope_failure(exc: BaseException, elapsed: float) -> dict:
+    """results.json for a grading that did not happen: the student's fault (exit 2) or not (exit 3)."""
+    from .report import gradescope_config_failure, gradescope_failure
+
+    error = internal_error(exc)
+    if getattr(error, "exit_status", None) == 3:
+        return gradescope_config_failure(str(error), elapsed)
+    return gradescope_failure(str(error), elapsed)
+
+
+def internal_error(exc: BaseException) -> BaseException:
+    """``exc`` itself when it is an error we expect (one line, exit status 2, or 3 for a spec
+    fault); anything else is the grader's own failure: one line naming the exception and where it
+    came from, exit status 3 — not the student's fault."""
+    from ..cli import _user_errors
+    from .grade import InstructorError
+
+    if isinstance(exc, _user_errors()):
+        return exc
+    import traceback
+
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = f" ({Path(frames[-1].filename).name}, line {frames[-1].lineno})" if frames else ""
+    return InstructorError(f"the grader failed, not the submission: {type(exc).__name__}: "
+                           f"{' '.join(str(exc).split())}{where}")
 
 
 def cmd_grade(args: argparse.Namespace) -> int:
@@ -20,25 +68,27 @@ def cmd_grade(args: argparse.Namespace) -> int:
     if args.submission is None:
         raise GradingError("grade: expected a submission (a .py file or a folder) after the lab")
     from .grade import grade_submission
-    from .report import gradescope_failure, gradescope_results, text_report, write_json
+    from .report import gradescope_results, text_report, write_json
 
     started = time.perf_counter()
     figures = None if args.no_figures else Path(args.figures)
-    gradescope_out = Path(args.out or "/autograder/results/results.json")
+    if args.out and not args.gradescope:
+        raise GradingError(f"--out {args.out}: expected only with --gradescope (the JSON report has --json)")
+    gradescope_out = gradescope_results_path(args.out) if args.gradescope else None
     try:
         record = grade_submission(args.lab, args.submission, hidden_dir=args.hidden, isolation=args.isolation,
                                   figures_dir=figures, videos=args.videos)
-    except GradingError as exc:
-        if args.gradescope:  # Gradescope shows the reason instead of "the autograder failed"
-            write_json(gradescope_out, gradescope_failure(str(exc), time.perf_counter() - started))
-        raise
+    except Exception as exc:
+        if gradescope_out is not None:  # Gradescope shows the reason instead of "the autograder failed"
+            write_json(gradescope_out, _gradescope_failure(exc, time.perf_counter() - started))
+        raise internal_error(exc) from None
     elapsed = time.perf_counter() - started
     print(text_report(record))
     if args.json:
         print(f"JSON report: {write_json(args.json, record)}")
     if args.gradescope:
         print(f"Gradescope results: {write_json(gradescope_out, gradescope_results(record, elapsed))}")
-    return 0
+    return EXIT_PASSED if record.get("passed") else EXIT_NOT_FULL_MARKS
 
 
 def cmd_grade_batch(args: argparse.Namespace) -> int:
@@ -63,7 +113,7 @@ def register(add) -> None:
     p.add_argument("submission", nargs="?", help="a .py file or a folder (with --make-autograder: OUT.zip)")
     p.add_argument("--json", help="also write the machine-readable report here")
     p.add_argument("--gradescope", action="store_true", help="write Gradescope's results.json")
-    p.add_argument("--out", help="where --gradescope writes (default /autograder/results/results.json)")
+    p.add_argument("--out", help="where --gradescope writes (needed outside Gradescope's /autograder layout)")
     p.add_argument("--hidden", help="a folder of hidden courses (not in the repository)")
     p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "rlimits"))
     p.add_argument("--figures", default="renders/grading", help="folder for figures of failed runs")

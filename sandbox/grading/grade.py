@@ -20,6 +20,13 @@ class GradingError(InputError):
     """A grading request that cannot be carried out (bad lab, missing submission); one line."""
 
 
+class InstructorError(GradingError):
+    """The instructor's side is at fault (a bad spec or course, a bundle that cannot grade its own
+    reference), never the student's: one line, exit status 3."""
+
+    exit_status = 3
+
+
 def submission_name(path: Path) -> str:
     return path.stem if path.is_file() else path.name
 

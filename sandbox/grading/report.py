@@ -108,3 +108,19 @@ def gradescope_failure(message: str, execution_time: float) -> dict:
         "stdout_visibility": "hidden",
         "tests": [],
     }
+
+
+def gradescope_config_failure(reason: str, execution_time: float) -> dict:
+    """Gradescope's ``results.json`` when the instructor's side is at fault (a bad spec or course,
+    a broken bundle): the student reads that it is not their fault; the reason is in a test only
+    instructors see (Gradescope's ``hidden`` visibility)."""
+    return {
+        "score": 0.0,
+        "execution_time": round(execution_time, 3),
+        "output": ("Grading failed through no fault of yours: the autograder is misconfigured. Your submission "
+                   "was received but not graded; your instructor can see why and will regrade it."),
+        "visibility": "visible",
+        "stdout_visibility": "hidden",
+        "tests": [{"name": "autograder configuration (instructors only)", "score": 0.0, "max_score": 0.0,
+                   "status": "failed", "output": reason, "visibility": "hidden"}],
+    }
