@@ -42,10 +42,10 @@ def internal_error(exc: BaseException) -> BaseException:
     """``exc`` itself when it is an error we expect (one line, exit status 2, or 3 for a spec
     fault); anything else is the grader's own failure: one line naming the exception and where it
     came from, exit status 3 — not the student's fault."""
-    from ..cli import _user_errors
+    from ..errors import InputError
     from .grade import InstructorError
 
-    if isinstance(exc, _user_errors()):
+    if isinstance(exc, InputError):
         return exc
     import traceback
 
