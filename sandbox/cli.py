@@ -129,15 +129,20 @@ def _detect_lab(solution: str) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     """Render a run of a solution (the reference pipeline by default) on a course."""
-    if args.out and Path(args.out).suffix.lower() not in (".mp4", ".gif", ".png"):
-        raise UserError(f"--out {args.out}: expected a .mp4, .gif or .png file")
+    if args.out and Path(args.out).suffix.lower() not in (".mp4", ".gif", ".png", ".html"):
+        raise UserError(f"--out {args.out}: expected a .mp4, .gif, .png or .html file")
+    html_out = bool(args.out) and Path(args.out).suffix.lower() == ".html"
+    if args.open and not html_out:
+        raise UserError("--open: expected --out NAME.html (a viewer page to open)")
     size = _size(args.size)
     world = _load(args)
+    lab_run = None
     if args.solution or args.lab:
-        from .labs import run_lab
+        from .labs import run_lab_course
 
         lab = args.lab or _detect_lab(args.solution)
-        run = run_lab(lab, solution=args.solution, world=world, seed=args.seed)
+        lab_run = run_lab_course(lab, solution=args.solution, world=world, seed=args.seed)
+        run = lab_run.result
         label = Path(args.solution).stem if args.solution else f"lab{lab}-reference"
     else:
         from .pipeline import plan_and_follow
@@ -148,7 +153,13 @@ def cmd_render(args: argparse.Namespace) -> int:
         run, label = course.run, "reference"
     print(f"{world.name}, {label}: {run.message}")
     out = Path(args.out or f"renders/{world.name}-{label}.mp4")
-    if out.suffix.lower() == ".png":
+    if html_out:
+        from .render.viewer import write_lab_viewer, write_viewer
+
+        page = write_lab_viewer(lab_run, out) if lab_run is not None else write_viewer(run.trajectory, out, world=world)
+        print(f"viewer: {page}")
+        _open_page(page, args.open)
+    elif out.suffix.lower() == ".png":
         from .render.summary import save_summary_figure
 
         print(f"summary figure: {save_summary_figure(world, run.trajectory, out)}")
@@ -164,6 +175,42 @@ def cmd_render(args: argparse.Namespace) -> int:
     if args.save:
         print(f"trajectory: {run.trajectory.save(args.save)}")
     return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """A saved trajectory (.npz) as a viewer page."""
+    from .render.viewer import ViewerError, write_viewer
+    from .trajectory import Trajectory
+
+    source = Path(args.run)
+    if source.suffix.lower() != ".npz":
+        raise UserError(f"{source}: expected a saved trajectory (.npz), e.g. from `sandbox drive --save`")
+    out = Path(args.out) if args.out else source.with_suffix(".html")
+    if out.suffix.lower() != ".html":
+        raise UserError(f"--out {args.out}: expected a .html file")
+    try:
+        trajectory = Trajectory.load(source)
+    except (OSError, ValueError, KeyError) as exc:
+        raise UserError(f"{source}: cannot read a trajectory ({exc})") from None
+    world = None
+    if args.world:
+        world = _load(args).as_run(trajectory.meta or {})
+    try:
+        page = write_viewer(trajectory, out, world=world)
+    except ViewerError as exc:
+        raise UserError(f"{source}: {exc}") from None
+    print(f"viewer: {page}")
+    _open_page(page, args.open)
+    return 0
+
+
+def _open_page(page: Path, wanted: bool) -> None:
+    if not wanted:
+        return
+    from .render.viewer import open_in_browser
+
+    if not open_in_browser(page):
+        print(f"(no browser to open; open {page.resolve().as_uri()} yourself)")
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -237,7 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("world")
     p.add_argument("--solution", help="a lab solution file (the lab is detected from what it defines)")
     p.add_argument("--lab", type=int, choices=(1, 2, 3, 4), help="the lab the solution is for")
-    p.add_argument("--out", help="renders/NAME.mp4, .gif (a video) or .png (the run summary figure)")
+    p.add_argument("--out", help="renders/NAME.mp4, .gif (a video), .png (the run summary figure) or .html (a step-through viewer)")
     p.add_argument("--robot")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--fps", type=float, default=30.0)
@@ -245,6 +292,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", default="800x600", help="video size WIDTHxHEIGHT (default 800x600)")
     p.add_argument("--frames", help="also write every frame as a PNG into this folder")
     p.add_argument("--save", help="also save the trajectory (.npz)")
+    p.add_argument("--open", action="store_true", help="open the .html viewer page in the default browser")
+    p = add("view", cmd_view, "a saved trajectory (.npz) as a step-through viewer page (.html)")
+    p.add_argument("run", help="a trajectory file (.npz) from --save, `drive --save` or Trajectory.save")
+    p.add_argument("--out", help="the page (default: the trajectory's name with .html)")
+    p.add_argument("--world", help="the world it was driven in (default: the one the trajectory names)")
+    p.add_argument("--robot", help=argparse.SUPPRESS)
+    p.add_argument("--open", action="store_true", help="open the page in the default browser")
     add("worlds", cmd_worlds, "list the built-in obstacle courses")
     p = add("show", cmd_show, "print a summary of a world file")
     p.add_argument("world", help="a built-in world name or a .toml file")

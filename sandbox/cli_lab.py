@@ -14,6 +14,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 from typing import Callable, TextIO
 
 EXIT_FAILED_CHECKS = 1
@@ -43,6 +44,9 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
                    help="pause after every control tick (lab 4: every waypoint) until Enter; "
                         "a number skips that many, c runs to the end, q quits; end of input runs to the end")
     p.add_argument("--save", metavar="FILE", help="write the trajectory to this .npz file")
+    p.add_argument("--view", nargs="?", const="", metavar="FILE",
+                   help="write a step-through viewer page (.html; default renders/labN-SOLUTION.html)")
+    p.add_argument("--open", action="store_true", help="open the viewer page in the default browser (implies --view)")
     p.set_defaults(lab_func=_cmd_run)
 
     p = actions.add_parser("check", help="run the lab's public checks on a solution",
@@ -209,9 +213,11 @@ def run_summary(lab, run, solution_name: str) -> str:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .labs import load_lab, run_lab_course
+    from .labs import LabError, load_lab, run_lab_course
 
     lab = load_lab(args.lab)
+    if args.view and Path(args.view).suffix.lower() != ".html":
+        raise LabError(f"--view {args.view}: expected a .html file")
     solution = args.solution
     name = solution or f"the reference solution ({lab.solution_path.relative_to(lab.directory.parent.parent) if lab.directory.parent.parent in lab.solution_path.parents else lab.solution_path})"
     on_tick = None
@@ -228,6 +234,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(run_summary(lab, run, name))
     if args.save:
         print(f"trajectory saved to {run.result.trajectory.save(args.save)}")
+    if args.view is not None or args.open:
+        from .render.viewer import open_in_browser, write_lab_viewer
+
+        stem = Path(solution).stem if solution else "reference"
+        page = write_lab_viewer(run, args.view or f"renders/lab{lab.number}-{stem}.html",
+                                title=f"lab {lab.number} · {run.course.world.name} · {stem}")
+        print(f"viewer: {page}")
+        if args.open and not open_in_browser(page):
+            print(f"(no browser to open; open {page.resolve().as_uri()} yourself)")
     return 0
 
 

@@ -626,6 +626,11 @@ class StudentController:
     def target(self) -> Pose:
         return self.waypoints[self.waypoint] if self.waypoints else self.goal
 
+    @property
+    def phase(self) -> str:
+        """The waypoint driven to, as the record shows it (the student's own state is not read)."""
+        return f"waypoint {self.waypoint + 1}/{len(self.waypoints)}" if self.waypoints else ""
+
     def _track(self, pose: Pose) -> None:
         """Advance the waypoint index the way a state machine would (for the record and the view)."""
         last = len(self.waypoints) - 1
@@ -732,6 +737,8 @@ def _open_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission, 
     sim = _simulation(course, course_set)
     obs = sim.reset(seed)
     schedule = [(left, right) for left, right, duration in course.commands for _ in range(round(duration * sim.control_hz))]
+    phases = [f"command {i + 1}/{len(course.commands)}" for i, (_, _, duration) in enumerate(course.commands)
+              for _ in range(round(duration * sim.control_hz))]
     limit = course_set.time_limit_for(course)
     schedule = schedule[: round(limit * sim.control_hz)]
     live = [f for f in functions if submission.has(f)]
@@ -770,7 +777,7 @@ def _open_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission, 
     update(0, obs)
     for k, command in enumerate(schedule):
         # row k of the record: the state at t_k, the estimate from the encoders at t_k, the command
-        obs = sim.step(command, estimate=estimate.get(primary) if primary else None)
+        obs = sim.step(command, estimate=estimate.get(primary) if primary else None, phase=phases[k])
         update(k + 1, obs)
         if on_tick is not None:
             on_tick(_tick_info(sim, k + 1, command, None, obs.bumped, estimate.get(primary),
@@ -833,7 +840,7 @@ def _three_command_run(lab: Lab, course: Course, course_set: CourseSet, submissi
     outcome = "timeout" if len(schedule) > ticks else ""
     goal = course.goal
     for k, (command, note) in enumerate(schedule[:ticks]):
-        obs = sim.step(command, target=goal)
+        obs = sim.step(command, target=goal, phase=note)
         if on_tick is not None:
             on_tick(_tick_info(sim, k + 1, command, goal, obs.bumped, note=note))
     trajectory = sim.trajectory({"controller": "three commands", "lab": lab.number, "course": course.label,

@@ -1,8 +1,8 @@
 """Runs a controller in the simulation until it reaches the goal, gives up, or runs out of time.
 
 A controller is any object with ``step(observation) -> (φ̇_L, φ̇_R)``; optional attributes
-``target`` (the pose it drives to), ``estimate`` (its own pose estimate) and ``done`` are
-recorded and respected. The runner — not the controller — holds the simulator.
+``target`` (the pose it drives to), ``estimate`` (its own pose estimate), ``phase`` (what it is
+doing, a short name) and ``done`` are recorded and respected. The runner — not the controller — holds the simulator.
 """
 
 from __future__ import annotations
@@ -38,6 +38,14 @@ def goal_reached(pose: Pose, goal: Pose, position_tolerance: float, heading_tole
     return rho <= position_tolerance and (math.isnan(goal.theta) or abs(eta) <= heading_tolerance)
 
 
+def controller_phase(controller) -> str:
+    """The controller's ``phase`` attribute as a short printable name ("" when it has none)."""
+    phase = getattr(controller, "phase", None)
+    if not isinstance(phase, str):
+        return ""
+    return "".join(c for c in phase if c.isprintable())[:24]
+
+
 def run_controller(
     world: World,
     controller,
@@ -69,7 +77,7 @@ def run_controller(
         command = controller.step(obs)
         target = getattr(controller, "target", None)
         estimate = getattr(controller, "estimate", None)
-        obs = sim.step(command, target=target, estimate=estimate)
+        obs = sim.step(command, target=target, estimate=estimate, phase=controller_phase(controller))
         if on_tick is not None:
             on_tick(obs, command, controller)
         within = goal_reached(sim.true_pose, goal, pos_tol, head_tol)
@@ -88,7 +96,7 @@ def run_controller(
             outcome = "reached"
     if outcome == "reached":
         for _ in range(round(settle_time * sim.control_hz)):
-            obs = sim.step((0.0, 0.0), target=goal)
+            obs = sim.step((0.0, 0.0), target=goal, phase="settle")
         if not goal_reached(sim.true_pose, goal, pos_tol, head_tol):
             outcome = "stopped"
     trajectory = sim.trajectory({"controller": type(controller).__name__, "outcome": outcome,

@@ -113,11 +113,12 @@ class Simulation:
         command: Sequence[float],
         target: Sequence[float] | None = None,
         estimate: Sequence[float] | None = None,
+        phase: str = "",
     ) -> Observation:
         """Apply wheel speeds (φ̇_L, φ̇_R) [rad/s] for one control period.
 
-        ``target`` and ``estimate`` annotate the record: the pose the controller drives to and its
-        own pose estimate when it issued this command.
+        ``target``, ``estimate`` and ``phase`` annotate the record: the pose the controller drives
+        to, its own pose estimate when it issued this command, and what it was doing (a short name).
         """
         if self.physics is None:
             raise RuntimeError("call reset() before step()")
@@ -130,7 +131,10 @@ class Simulation:
         row = self._pending
         row["requested"] = (left, right)
         row["saturated"] = saturated
-        row["applied"] = tuple(physics.wheel_speed)
+        row["applied"] = applied = tuple(physics.wheel_speed)
+        # a motor that ends the tick short of its (saturated) target was held back by its acceleration limit
+        row["accel_limited"] = tuple(abs(a - goal) > 1e-9 for a, goal in zip(applied, physics.target_speed))
+        row["phase"] = phase
         row["target"] = _NAN3 if target is None else tuple(float(v) for v in target)
         row["estimate"] = _NAN3 if estimate is None else tuple(float(v) for v in estimate)
         self._push(row)
@@ -159,7 +163,8 @@ class Simulation:
         snapshot.contacts = list(recorder.contacts)
         snapshot.boxes = list(recorder.boxes)
         last = dict(self._pending, requested=(0.0, 0.0), saturated=(False, False),
-                    applied=tuple(self.physics.wheel_speed), target=_NAN3, estimate=_NAN3)
+                    applied=tuple(self.physics.wheel_speed), target=_NAN3, estimate=_NAN3,
+                    accel_limited=(False, False), phase="")
         for name, value in last.items():
             if name != "boxes":
                 rows[name].append(value)

@@ -19,6 +19,8 @@ from .geometry import Pose
 
 __all__ = ["COLUMNS", "RunMeta", "Trajectory", "TrajectoryRecorder"]
 
+PHASE_DTYPE = np.dtype("<U24")  # a phase name is cut to 24 characters
+
 # name → (trailing shape, dtype); the row count comes first.
 COLUMNS: dict[str, tuple[tuple[int, ...], Any]] = {
     "t": ((), np.float64),  # [s]
@@ -31,7 +33,11 @@ COLUMNS: dict[str, tuple[tuple[int, ...], Any]] = {
     "bumped": ((), np.bool_),  # the chassis touched something during the tick
     "target": ((3,), np.float64),  # the pose the controller drove to (NaN when not known)
     "estimate": ((3,), np.float64),  # the controller's own pose estimate, e.g. odometry (NaN if none)
+    "accel_limited": ((2,), np.bool_),  # the acceleration limit kept the wheel from its (saturated) request
+    "phase": ((), PHASE_DTYPE),  # what the controller was doing, e.g. "turn", "drive", "command 2/3" ("" unknown)
 }
+# Columns added after the first files were written: a file without them loads with these defaults.
+OPTIONAL_COLUMNS = ("accel_limited", "phase")
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,10 +143,17 @@ class Trajectory:
     contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
     meta: RunMeta = field(default_factory=RunMeta)
+    accel_limited: np.ndarray | None = None  # None → all False
+    phase: np.ndarray | None = None  # None → all ""
 
     def __post_init__(self) -> None:
         if not isinstance(self.meta, RunMeta):
             self.meta = RunMeta.from_dict(self.meta)
+        n = len(self.t)
+        if self.accel_limited is None:
+            self.accel_limited = np.zeros((n, 2), dtype=np.bool_)
+        if self.phase is None:
+            self.phase = np.full(n, "", dtype=PHASE_DTYPE)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -191,7 +204,8 @@ class Trajectory:
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
         with np.load(Path(path), allow_pickle=False) as data:
-            kwargs = {f.name: data[f.name] for f in fields(cls) if f.name != "meta"}
+            kwargs = {f.name: data[f.name] for f in fields(cls)
+                      if f.name != "meta" and (f.name in data.files or f.name not in OPTIONAL_COLUMNS)}
             meta = RunMeta.from_dict(json.loads(str(data["meta"])), strict=False)
         return cls(meta=meta, **kwargs)
 

@@ -67,7 +67,7 @@ def test_render_a_solution_and_the_reference(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["render", "empty", "--out", "x.avi"], "expected a .mp4, .gif or .png"),
+    (["render", "empty", "--out", "x.avi"], "expected a .mp4, .gif, .png or .html"),
     (["render", "empty", "--size", "big"], "expected WIDTHxHEIGHT"),
     (["render", "empty", "--solution", "labs/lab3_feedback/template.py", "--out", "t.png"], "not implemented"),
     (["demo", "--world", "nowhere"], "expected a built-in world"),

@@ -442,6 +442,9 @@ def test_failed_runs_get_a_summary_figure_listed_in_the_report(tmp_path):
             assert path.parent == tmp_path / "figures" / "lab3_no_scaling"
             assert f"figure: {figure}" in report
             figures.add(figure)
+        assert len(t["viewers"]) == len(t["figures"])  # a step-through page beside each figure
+        for page in t["viewers"]:
+            assert page.endswith(".html") and Path(page).stat().st_size > 1000 and f"viewer: {page}" in report
     # a run that failed two tests is drawn once, and listed in both
     assert len(figures) == len(tests["wheel_limit"]["figures"]) == 3
     assert set(tests["reaches_goal"]["figures"]) <= set(tests["wheel_limit"]["figures"])

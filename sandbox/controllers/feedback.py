@@ -148,6 +148,11 @@ class GoToPose:
     def done(self) -> bool:
         return self.last is not None and self.last.phase == "done"
 
+    @property
+    def phase(self) -> str:
+        """The last decision's phase: "turn", "drive", "align" or "done" ("" before the first)."""
+        return self.last.phase if self.last is not None else ""
+
     def pose_from(self, obs) -> Pose:
         if self.odometry is not None:
             return self.odometry.update(obs.encoders)

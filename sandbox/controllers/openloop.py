@@ -31,7 +31,7 @@ def run_open_loop(world: World, commands: list[tuple[float, float, float]], seed
 
     sim = Simulation(world, robot=robot, encoder_noise=encoder_noise)
     sim.reset(seed)
-    for left, right, duration in commands:
+    for i, (left, right, duration) in enumerate(commands):
         for _ in range(round(duration * sim.control_hz)):
-            sim.step((left, right))
+            sim.step((left, right), phase=f"command {i + 1}/{len(commands)}")
     return sim.trajectory({"controller": "open loop", "commands": [list(c) for c in commands]})

@@ -57,6 +57,14 @@ class WaypointFollower:
     def done(self) -> bool:
         return self.state in ("arrived", "stuck")
 
+    @property
+    def phase(self) -> str:
+        """The state and the last decision's phase, e.g. "driving 2/5: turn", "arrived", "stuck"."""
+        if self.state != "driving":
+            return self.state
+        what = f": {self.last.phase}" if self.last is not None else ""
+        return f"driving {self.index + 1}/{len(self.waypoints)}{what}"
+
     def _passed(self, pose: Pose) -> bool:
         """Within the pass distance, or beyond the line through the waypoint across its leg."""
         target, previous = self.target, self.previous

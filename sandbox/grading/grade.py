@@ -76,16 +76,19 @@ def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None 
 
 
 def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
-    """A summary figure (and optionally a video) for every failed closed-loop run.
+    """A summary figure, a viewer page (and optionally a video) for every failed closed-loop run.
 
     A run is drawn once, however many tests it failed (``<course set>-<run>.png``); each failed
-    test lists the figures of the runs it failed on. Passed tests list none.
+    test lists the figures (and, under ``viewers``, the pages) of the runs it failed on. Passed
+    tests list none.
     """
     from ..render.summary import save_summary_figure
+    from ..render.viewer import write_lab_viewer
 
     drawn: dict[tuple[str, int], list[str]] = {}
+    pages: dict[tuple[str, int], str] = {}
     for test, entry in zip(report.tests, record["tests"]):
-        entry["figures"] = []
+        entry["figures"], entry["viewers"] = [], []
         if test.passed:
             continue
         verdicts = test.run_passed or (False,) * len(test.runs)
@@ -96,6 +99,7 @@ def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
             if key not in drawn:
                 stem = folder / f"{_safe_name(run.course_set.name)}-{i + 1}"
                 files = [str(save_summary_figure(run.course.world, run.trajectory, stem.with_suffix(".png")))]
+                pages[key] = str(write_lab_viewer(run, stem.with_suffix(".html")))  # a step-through page
                 if videos:
                     from ..render.video import render_video
 
@@ -103,6 +107,7 @@ def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
                                                   speedup=4.0, progress=False)))
                 drawn[key] = files
             entry["figures"].extend(drawn[key])
+            entry["viewers"].append(pages[key])
 
 
 def _safe_name(text: str) -> str:

@@ -68,6 +68,8 @@ def text_report(record: dict) -> str:
             lines.append(f"        hint: {t['hint']}")
         for figure in t.get("figures", []):
             lines.append(f"        figure: {figure}")
+        for page in t.get("viewers", []):
+            lines.append(f"        viewer: {page}")
     lines.append(f"  score {record['score']:g} / {record['max_score']:g}")
     return "\n".join(lines)
 
