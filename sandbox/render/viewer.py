@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
+from ..errors import InputError
 from ._samples import RunSamples
 from ._style import COLORS
 from .analysis import contact_points, error_series, run_plan, run_robot
@@ -35,7 +36,7 @@ if TYPE_CHECKING:  # pragma: no cover
 DATA_VERSION = 1
 
 
-class ViewerError(ValueError):
+class ViewerError(InputError):
     """A trajectory the viewer cannot show (one line: what and why)."""
 
 
