@@ -57,7 +57,7 @@ class Controller:
         self.look = 1.2 * radius  # [m] how far ahead an obstacle blocks the way
         self.speed = robot["wheel_radius"] * robot["max_wheel_speed"]  # [m/s] top speed
         self.turn_rate = 2.0 * self.speed / robot["axle_length"]  # [rad/s] top spin rate
-        self.side = int(robot.get("side", 1))  # +1: turn left at an obstacle and keep it on the right; −1: the mirror image
+        self.side = 1  # +1: turn left at an obstacle and keep it on the right; −1: the mirror image
         self.mode = "go"
         self.start = None  # first pose: one end of the m-line
         self.hit = None  # where the robot met the obstacle it follows

@@ -1,0 +1,284 @@
+"""Lab 6's judgement: a student's grid paths checked on the grid, in the world and against optima.
+
+For each course the grader builds its own picture once (:func:`map_course`): the occupancy grid
+the student gets (grown by the footprint plus the world's safety margin, 1 cm cells), which cells lie
+inside an obstacle (to tell the inflated band apart), the 8-connected optimum
+(:func:`sandbox.gridsearch.grid_optimum`) and the any-angle yardstick, the visibility-graph
+shortest path for a disc of the inflation radius (:mod:`sandbox.planning_reference`).
+
+A raw path (``dijkstra``, ``astar``) is valid when it runs from the start cell to the goal cell
+through free cells in 8-neighbour steps that never cut a blocked cell's corner, and — the
+project's own validity check — its polyline through the cell centres keeps the footprint clear
+(:meth:`sandbox.planning.FootprintChecker.motion_free`). A smoothed path is valid when every
+segment has line of sight on the grid and passes the same world check. Wrong answers are
+matched against the classic mistakes (:data:`MISTAKES`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from ..gridsearch import GridPath, grid_optimum, line_of_sight, path_length, reachable_cells
+from ..occupancy import DEFAULT_RESOLUTION, OccupancyGrid, occupancy_grid
+from ..world import World
+
+#: The classic mistakes of lab 6, by name: the hint a student gets when one is recognised.
+MISTAKES: dict[str, str] = {
+    "four_connected": ("the path only moves up, down, left and right, so it zig-zags (about 1.3× too long on a "
+                       "diagonal): add the four diagonal moves, each costing √2 cells"),
+    "inadmissible_heuristic": ("A* found a longer path than Dijkstra: its heuristic overestimates the remaining cost. "
+                               "On an 8-connected grid use the octile distance max(Δr, Δc) + (√2 − 1)·min(Δr, Δc); "
+                               "the Manhattan distance Δr + Δc overestimates every diagonal"),
+    "not_inflated": ("the path runs through cells the grid marks blocked next to an obstacle: the grid is already "
+                     "grown by the robot's footprint, so a True cell there is where the robot's body would touch — "
+                     "treat every True cell as blocked"),
+    "corner_cutting": ("a diagonal move squeezes between two blocked cells (through a wall's corner): allow a "
+                       "diagonal only when both cells beside it are free"),
+    "no_closed_set": ("cells are expanded more than once: keep a closed set and skip a cell taken from the queue "
+                      "a second time (its first visit was already the cheapest)"),
+    "smoothing_through_obstacle": ("a shortcut crosses a blocked cell: test the line of sight along the whole "
+                                   "segment, cell by cell, not only at its ends"),
+}
+
+DEFAULT_HINT = ("the README's contract: dijkstra(grid, start, goal) and astar(grid, start, goal) return (cells, "
+                "expanded) or (None, expanded); cells run from start to goal as [row, col] pairs")
+
+
+@dataclass(frozen=True, eq=False)
+class MapCourse:
+    """What the grader knows about one course."""
+
+    world: World
+    grid: OccupancyGrid  # what the student gets
+    inside: np.ndarray  # rows × cols: True where a cell's centre is inside an obstacle (not grown)
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    optimum: GridPath  # the 8-connected optimum [cells]
+    reachable: int  # free cells an 8-connected search from the start can reach
+    yardstick: float  # [m] any-angle shortest path for a disc of the inflation radius (inf: none)
+
+    @property
+    def solvable(self) -> bool:
+        return self.optimum.found
+
+    @property
+    def rows(self) -> list[list[bool]]:
+        return self.grid.rows()
+
+
+@lru_cache(maxsize=16)
+def map_course(world: World, resolution: float = DEFAULT_RESOLUTION) -> MapCourse:
+    """The grader's picture of a course (cached per world)."""
+    from ..planning_reference import shortest_path
+
+    grid = occupancy_grid(world, resolution=resolution)
+    start, goal = grid.cell_of((world.start.x, world.start.y)), grid.cell_of((world.goal.x, world.goal.y))
+    optimum = grid_optimum(grid.blocked, start, goal)
+    yardstick = shortest_path(world, grid.inflation).length if optimum.found else math.inf
+    return MapCourse(world, grid, _inside_obstacles(world, grid), start, goal, optimum,
+                     reachable_cells(grid.blocked, start), yardstick)
+
+
+def _inside_obstacles(world: World, grid: OccupancyGrid) -> np.ndarray:
+    """Cells whose centre is inside an obstacle (the arena walls lie outside the grid)."""
+    rows, cols = grid.shape
+    centres = grid.centres(np.argwhere(np.ones((rows, cols), dtype=bool)))
+    distance = np.full(len(centres), np.inf)
+    for obstacle in world.obstacles:
+        distance = np.minimum(distance, obstacle.signed_distance(centres))
+    inside = (distance < 0.0).reshape(rows, cols)
+    inside.setflags(write=False)
+    return inside
+
+
+# --- reading the student's answers ---------------------------------------------------------------
+
+
+def read_cells(value: Any) -> tuple[tuple[int, int], ...] | None:
+    """A list of [row, col] pairs of whole numbers → tuple of cells; None when it is not one."""
+    if not isinstance(value, list) or not value:
+        return None
+    cells = []
+    for item in value:
+        if not isinstance(item, list) or len(item) != 2:
+            return None
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in item):
+            if all(isinstance(v, float) and v.is_integer() for v in item):
+                item = [int(v) for v in item]
+            else:
+                return None
+        cells.append((item[0], item[1]))
+    return tuple(cells)
+
+
+@dataclass(frozen=True)
+class SearchAnswer:
+    """What ``dijkstra`` or ``astar`` returned on one course. ``error``: why it is unusable."""
+
+    cells: tuple[tuple[int, int], ...] | None
+    expanded: int | None
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+
+SEARCH_SHAPE = "expected (cells, expanded): a list of [row, col] cells (or None) and a whole number of cells expanded"
+
+
+def read_search(name: str, value: Any) -> SearchAnswer:
+    """Check the shape of a search's return value (plain data)."""
+    if not isinstance(value, list) or len(value) != 2:
+        return SearchAnswer(None, None, f"{name} returned {_short(value)}: {SEARCH_SHAPE}")
+    cells_value, expanded = value
+    if isinstance(expanded, float) and expanded.is_integer():
+        expanded = int(expanded)
+    if isinstance(expanded, bool) or not isinstance(expanded, int) or expanded < 0:
+        return SearchAnswer(None, None, f"{name} returned {_short(expanded)} as the number expanded: {SEARCH_SHAPE}")
+    if cells_value is None:
+        return SearchAnswer(None, expanded)
+    cells = read_cells(cells_value)
+    if cells is None:
+        return SearchAnswer(None, expanded, f"{name} returned {_short(cells_value)} as the path: {SEARCH_SHAPE}")
+    return SearchAnswer(cells, expanded)
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+# --- judging a path ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PathVerdict:
+    """A raw or smoothed path judged. ``problem`` is the first thing wrong ("" when valid)."""
+
+    valid: bool
+    problem: str
+    length: float  # [m] of the polyline through the cell centres
+    ratio: float  # length / the yardstick (optimum for raw paths, visibility graph for smoothed)
+    mistakes: tuple[str, ...] = ()
+
+
+def _ends(course: MapCourse, cells) -> str:
+    if tuple(cells[0]) != course.start:
+        return f"starts at {list(cells[0])}, not at the start cell {list(course.start)}"
+    if tuple(cells[-1]) != course.goal:
+        return f"ends at {list(cells[-1])}, not at the goal cell {list(course.goal)}"
+    return ""
+
+
+def _world_clear(course: MapCourse, cells) -> str:
+    """The project's validity check on the polyline through the cell centres ("" when clear)."""
+    from ..planning import footprint_checker
+
+    world = course.world
+    checker = footprint_checker(world, world.robot.radius)
+    points = course.grid.centres(cells)
+    for k, (a, b) in enumerate(zip(points[:-1], points[1:])):
+        if not checker.motion_free(a, b):
+            what, _ = world.nearest_obstacle(((a[0] + b[0]) / 2, (a[1] + b[1]) / 2))
+            return (f"in the world the robot would touch {what} between {list(cells[k])} and {list(cells[k + 1])}")
+    return ""
+
+
+def judge_raw(course: MapCourse, cells) -> PathVerdict:
+    """A search's path: valid on the grid and in the world, and how it compares with the optimum."""
+    grid = course.grid
+    resolution = grid.resolution
+    length = path_length(cells) * resolution
+    optimum = course.optimum.length * resolution
+    ratio = length / optimum if optimum > 0 else (1.0 if length == 0 else math.inf)
+    mistakes: list[str] = []
+    problem = _ends(course, cells)
+    rows, cols = grid.shape
+    steps = list(zip(cells[:-1], cells[1:]))
+    outside = [c for c in cells if not (0 <= c[0] < rows and 0 <= c[1] < cols)]
+    if not problem and outside:
+        problem = f"cell {list(outside[0])} is outside the {rows} × {cols} grid"
+    if not problem:
+        jumps = [(a, b) for a, b in steps if max(abs(a[0] - b[0]), abs(a[1] - b[1])) != 1]
+        if jumps:
+            a, b = jumps[0]
+            problem = f"{list(a)} → {list(b)} is not a step to one of the 8 neighbouring cells"
+    if not problem:
+        blocked = [c for c in cells if grid.blocked[c]]
+        if blocked:
+            band = [c for c in blocked if not course.inside[c]]
+            problem = f"cell {list(blocked[0])} is blocked ({len(blocked)} blocked cells on the path)"
+            if len(band) == len(blocked):
+                mistakes.append("not_inflated")
+    if not problem:
+        cuts = [(a, b) for a, b in steps if a[0] != b[0] and a[1] != b[1]
+                and (grid.blocked[a[0], b[1]] or grid.blocked[b[0], a[1]])]
+        if cuts:
+            a, b = cuts[0]
+            problem = f"the diagonal {list(a)} → {list(b)} cuts the corner of a blocked cell ({len(cuts)} such moves)"
+            mistakes.append("corner_cutting")
+    if not problem:
+        problem = _world_clear(course, cells)
+    if steps and all(a[0] == b[0] or a[1] == b[1] for a, b in steps) and ratio > 1.01 and not outside:
+        mistakes.append("four_connected")
+    return PathVerdict(not problem, problem, length, ratio, tuple(mistakes))
+
+
+def judge_smoothed(course: MapCourse, raw, smoothed) -> PathVerdict:
+    """A smoothed path: fewer cells than ``raw``, same ends, line of sight on every segment, clear in
+    the world; its ratio is to the visibility-graph yardstick."""
+    grid = course.grid
+    length = path_length(smoothed) * grid.resolution
+    ratio = length / course.yardstick if course.yardstick > 0 else math.inf
+    problem = _ends(course, smoothed)
+    mistakes: list[str] = []
+    rows, cols = grid.shape
+    if not problem and len(smoothed) >= len(raw):
+        problem = f"{len(smoothed)} cells, not fewer than the {len(raw)} of the path it was given"
+    if not problem:
+        outside = [c for c in smoothed if not (0 <= c[0] < rows and 0 <= c[1] < cols)]
+        if outside:
+            problem = f"cell {list(outside[0])} is outside the {rows} × {cols} grid"
+    if not problem:
+        hidden = [(a, b) for a, b in zip(smoothed[:-1], smoothed[1:]) if not line_of_sight(grid.blocked, a, b)]
+        if hidden:
+            a, b = hidden[0]
+            problem = f"the segment {list(a)} → {list(b)} crosses blocked cells ({len(hidden)} such segments)"
+            mistakes.append("smoothing_through_obstacle")
+    if not problem:
+        problem = _world_clear(course, smoothed)
+    return PathVerdict(not problem, problem, length, ratio, tuple(mistakes))
+
+
+def expansion_mistakes(course: MapCourse, answer: SearchAnswer) -> tuple[str, ...]:
+    """More cells expanded than can be reached: the same cells expanded again (no closed set)."""
+    if answer.expanded is not None and answer.expanded > course.reachable:
+        return ("no_closed_set",)
+    return ()
+
+
+def heuristic_mistakes(dijkstra: PathVerdict | None, astar: PathVerdict | None) -> tuple[str, ...]:
+    """A* valid but longer than the optimum while Dijkstra is not: the heuristic overestimates."""
+    if astar is None or not astar.valid or astar.ratio <= 1.01 or "four_connected" in astar.mistakes:
+        return ()
+    if dijkstra is not None and dijkstra.valid and dijkstra.ratio > 1.01:
+        return ()
+    return ("inadmissible_heuristic",)
+
+
+def waypoints_of(course: MapCourse, cells) -> list[tuple[float, float]]:
+    """World points [m] to drive through: the cells' centres after the start cell; the last one is
+    replaced by the goal itself."""
+    points = [tuple(map(float, p)) for p in course.grid.centres(cells)[1:]]
+    goal = course.world.goal
+    if points:
+        points[-1] = (goal.x, goal.y)
+    else:
+        points = [(goal.x, goal.y)]
+    return points
