@@ -24,22 +24,30 @@ class UserError(InputError):
 
 
 def cmd_worlds(args: argparse.Namespace) -> int:
-    from .world import list_worlds, load_world
+    from .world import builtin_world_names, load_world
 
-    for path in list_worlds():
-        world = load_world(path)
-        print(f"{path.stem:<11} {world.description}")
+    names = builtin_world_names()
+    width = max(map(len, names))
+    for name in names:
+        print(f"{name:<{width}}  {load_world(name).description}")
     return 0
 
 
 def cmd_show(args: argparse.Namespace) -> int:
     world = _load(args)
     print(world.summary())
-    for obstacle in world.obstacles:
-        xmin, ymin, xmax, ymax = obstacle.extent()
+    labels = [obstacle.label for obstacle in world.obstacles]
+    width = max(map(len, labels), default=0)
+    for label, obstacle in zip(labels, world.obstacles):
+        xmin, ymin, xmax, ymax = (_metres(v) for v in obstacle.extent())
         extra = f", {obstacle.mass * 1000:.0f} g, μ = {obstacle.friction:g}" if obstacle.movable else ""
-        print(f"    {obstacle.label:<28} {obstacle.kind:<8} [{xmin:.2f}, {ymin:.2f}] – [{xmax:.2f}, {ymax:.2f}] m{extra}")
+        print(f"    {label:<{width}}  {obstacle.kind:<7} [{xmin}, {ymin}] – [{xmax}, {ymax}] m{extra}")
     return 0
+
+
+def _metres(value: float) -> str:
+    """A coordinate to the centimetre, never '-0.00'."""
+    return f"{round(value, 2) + 0.0:.2f}"
 
 
 def cmd_drive(args: argparse.Namespace) -> int:
@@ -56,11 +64,32 @@ def cmd_drive(args: argparse.Namespace) -> int:
 
 
 def _load(args: argparse.Namespace):
-    """The world named on the command line, fitted to ``--robot`` when one is given."""
-    from .world import DEFAULT_WORLD, load_world
+    """The world named on the command line, fitted to ``--robot`` and given ``--start``/``--goal``
+    (X,Y,HEADING_DEG in metres and degrees, in the coordinates of the fitted course) when given."""
+    import math
 
-    world = load_world(getattr(args, "world", None) or DEFAULT_WORLD)
-    return world.fitted_to(args.robot) if getattr(args, "robot", None) else world
+    from .geometry import Pose
+    from .rosmap import is_ros_map, load_ros_map
+    from .world import DEFAULT_WORLD, WorldError, load_world, resolve_world_path
+
+    poses = {key: Pose(x, y, math.radians(heading)) for key in ("start", "goal")
+             if (value := getattr(args, key, None)) is not None for x, y, heading in [value]}
+    path = resolve_world_path(getattr(args, "world", None) or DEFAULT_WORLD)
+    if is_ros_map(path):
+        try:
+            world = load_ros_map(path, **poses)
+        except WorldError as exc:
+            if exc.field not in ("sandbox.start", "sandbox.goal"):
+                raise
+            key = exc.field.split(".")[1]
+            raise WorldError(exc.source, exc.field, f"missing; pass --{key} X,Y,HEADING_DEG (metres, metres, "
+                             f"degrees) or add a 'sandbox: {{{key}: {{x: ..., y: ..., heading_deg: ...}}}}' "
+                             "mapping to the YAML") from None
+    else:
+        world = load_world(path)
+    if getattr(args, "robot", None):
+        world = world.fitted_to(args.robot)
+    return world.with_poses(**poses) if poses else world
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
@@ -87,8 +116,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from .pipeline import plan_and_follow
 
+    if args.no_render and (args.fps is not None or args.speedup is not None):
+        raise UserError(f"{'--fps' if args.fps is not None else '--speedup'}: not used with --no-render "
+                        "(it writes no video); leave one of them out")
     world = _load(args)
-    print(f"sandbox demo: plan, follow and render '{world.name}' with the {world.robot.name}")
+    what = "plan and follow" if args.no_render else "plan, follow and render"
+    print(f"sandbox demo: {what} '{world.name}' with the {world.robot.name}")
     course = plan_and_follow(world, planner=args.planner, seed=args.seed)
     print(f"  plan: {course.plan.message}" if course.plan is not None else "  plan: fixed waypoints from the world file")
     if course.run is None:
@@ -96,16 +129,17 @@ def cmd_demo(args: argparse.Namespace) -> int:
     run = course.run
     print(f"  run:  {run.message}")
     print(_run_summary(world, run.trajectory))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"  trajectory: {run.trajectory.save(out / f'demo-{world.name}.npz')}")
     if not args.no_render:
         from .render.summary import save_summary_figure
         from .render.video import render_video
 
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        trajectory_path = run.trajectory.save(out / f"demo-{world.name}.npz")
         figure = save_summary_figure(world, run.trajectory, out / f"demo-{world.name}-summary.png")
-        video = render_video(world, run.trajectory, out / f"demo-{world.name}.mp4", fps=args.fps, speedup=args.speedup)
-        print(f"  trajectory: {trajectory_path}\n  summary figure: {figure}\n  video: {video}")
+        video = render_video(world, run.trajectory, out / f"demo-{world.name}.mp4",
+                             fps=args.fps or 30.0, speedup=args.speedup or 4.0)
+        print(f"  summary figure: {figure}\n  video: {video}")
     return 0 if course.ok else 1
 
 
@@ -129,12 +163,10 @@ def _detect_lab(solution: str) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     """Render a run of a solution (the reference pipeline by default) on a course."""
-    if args.out and Path(args.out).suffix.lower() not in (".mp4", ".gif", ".png", ".html"):
-        raise UserError(f"--out {args.out}: expected a .mp4, .gif, .png or .html file")
     html_out = bool(args.out) and Path(args.out).suffix.lower() == ".html"
     if args.open and not html_out:
         raise UserError("--open: expected --out NAME.html (a viewer page to open)")
-    size = _size(args.size)
+    size = args.size
     world = _load(args)
     lab_run = None
     if args.solution or args.lab:
@@ -182,12 +214,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     from .render.viewer import ViewerError, write_viewer
     from .trajectory import Trajectory
 
-    source = Path(args.run)
-    if source.suffix.lower() != ".npz":
-        raise UserError(f"{source}: expected a saved trajectory (.npz), e.g. from `sandbox drive --save`")
+    source = Path(args.run)  # the parser checked both paths' kinds
     out = Path(args.out) if args.out else source.with_suffix(".html")
-    if out.suffix.lower() != ".html":
-        raise UserError(f"--out {args.out}: expected a .html file")
     try:
         trajectory = Trajectory.load(source)
     except (OSError, ValueError, KeyError) as exc:
@@ -211,16 +239,6 @@ def _open_page(page: Path, wanted: bool) -> None:
 
     if not open_in_browser(page):
         print(f"(no browser to open; open {page.resolve().as_uri()} yourself)")
-
-
-def _size(text: str) -> tuple[int, int]:
-    try:
-        width, height = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise UserError(f"--size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 800x600") from None
-    if width < 64 or height < 48:
-        raise UserError(f"--size {text!r}: expected at least 64x48 pixels")
-    return width, height
 
 
 def _run_summary(world, trajectory) -> str:
@@ -249,10 +267,13 @@ def _run_summary(world, trajectory) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    from . import cli_args as kinds
+
+    parser = kinds.Parser(
         prog="sandbox",
         description="A 2D physics teaching sandbox for differential-drive robots.",
     )
+    parser.add_argument("--version", action=kinds.VersionAction)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     def add(name: str, func: Callable[[argparse.Namespace], int], help_text: str) -> argparse.ArgumentParser:
@@ -260,57 +281,97 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
         return p
 
+    def robot(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--robot", type=kinds.ROBOT, metavar="NAME",
+                       help="robot preset: e-puck, sparki or turtlebot3-burger (the course is scaled up for a larger robot)")
+
+    def seed(p: argparse.ArgumentParser, what: str) -> None:
+        p.add_argument("--seed", type=kinds.SEED, default=0, help=f"{what} (default: %(default)s)")
+
+    def poses(p: argparse.ArgumentParser) -> None:
+        for key in ("start", "goal"):
+            p.add_argument(f"--{key}", type=kinds.POSE, metavar="X,Y,HEADING_DEG",
+                           help=f"the robot's {key} pose in metres and degrees (instead of the world file's; "
+                                f"needed for a ROS map without a 'sandbox:' block)")
+
+    world_help = "a built-in world (see 'sandbox worlds'), a .toml world file or a ROS map .yaml"
+    fps_help = "video frames per second, in (0, 120] (default: %(default)s)"
+    speedup_help = "simulated seconds per video second, in [0.1, 1000] (default: %(default)s)"
+    fps, speedup = kinds.number(above=0, at_most=120), kinds.number(at_least=0.1, at_most=1000)
+
     p = add("demo", cmd_demo, "plan, follow and render the default course; print a summary")
-    p.add_argument("--world", default=None, help="course (default: the cluttered field)")
-    p.add_argument("--robot", help="robot preset; the course is scaled up for a larger robot")
-    p.add_argument("--planner", default="RRTConnect")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="renders", help="folder for the video, figure and trajectory")
-    p.add_argument("--fps", type=float, default=30.0)
-    p.add_argument("--speedup", type=float, default=4.0, help="simulated seconds per video second")
-    p.add_argument("--no-render", action="store_true", help="skip the video and figure")
+    p.add_argument("--world", type=kinds.WORLD, default=None, metavar="WORLD", help=world_help + " (default: cluttered)")
+    robot(p)
+    poses(p)
+    p.add_argument("--planner", type=kinds.PLANNER, default="RRTConnect", metavar="NAME",
+                   help="OMPL planner: RRTConnect, RRT, RRTstar, InformedRRTstar, BITstar or PRMstar (default: %(default)s)")
+    seed(p, "planning and simulation seed")
+    p.add_argument("--out", type=kinds.OUTPUT_FOLDER, default="renders", metavar="DIR",
+                   help="folder for the trajectory, and (unless --no-render) the video and figure (default: %(default)s)")
+    p.add_argument("--fps", type=fps, default=None, help=fps_help.replace("%(default)s", "30"))
+    p.add_argument("--speedup", type=speedup, default=None, help=speedup_help.replace("%(default)s", "4"))
+    p.add_argument("--no-render", action="store_true", help="write only the trajectory: no video, no figure")
+
     p = add("plan", cmd_plan, "plan a path around the obstacles with OMPL and draw it")
-    p.add_argument("world")
-    p.add_argument("--planner", default="RRTConnect", help="RRTConnect, RRTstar, PRMstar, BITstar, InformedRRTstar, …")
-    p.add_argument("--space", default="plane", help="plane, se2, dubins or reedsshepp")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--time", type=float, default=None, help="time limit [s] (not reproducible for RRT*/BIT*)")
-    p.add_argument("--iterations", type=int, default=None, help="iteration budget (reproducible)")
-    p.add_argument("--margin", type=float, default=None, help="safety margin beyond the footprint [m]")
-    p.add_argument("--robot")
-    p.add_argument("--out", help="the picture's path (default renders/plan-WORLD-PLANNER.png)")
-    p.add_argument("--no-picture", action="store_true")
+    p.add_argument("world", type=kinds.WORLD, help=world_help)
+    p.add_argument("--planner", type=kinds.PLANNER, default="RRTConnect", metavar="NAME",
+                   help="RRTConnect, RRT, RRTstar, InformedRRTstar, BITstar or PRMstar (default: %(default)s)")
+    p.add_argument("--space", type=kinds.SPACE, default="plane", metavar="NAME",
+                   help="state space: plane, se2, dubins or reedsshepp (default: %(default)s)")
+    seed(p, "planner seed: the same seed gives the same path")
+    p.add_argument("--time", type=kinds.number(above=0, at_most=3600, unit="s"), default=None,
+                   help="time limit [s] (not reproducible for RRT*/BIT*)")
+    p.add_argument("--iterations", type=kinds.whole(1, 10_000_000), default=None,
+                   help="iteration budget (reproducible)")
+    p.add_argument("--margin", type=kinds.number(at_least=0, at_most=1, unit="m"), default=None,
+                   help="safety margin beyond the footprint [m] (default: the world's)")
+    robot(p)
+    poses(p)
+    p.add_argument("--out", type=kinds.output_file(".png", ".svg", ".pdf"), metavar="FILE",
+                   help="the picture's path (default renders/plan-WORLD-PLANNER.png)")
+    p.add_argument("--no-picture", action="store_true", help="print the plan only; draw no picture")
+
     p = add("render", cmd_render, "render a run of a solution (the reference by default) to a video or figure")
-    p.add_argument("world")
-    p.add_argument("--solution", help="a lab solution file (the lab is detected from what it defines)")
-    p.add_argument("--lab", type=int, choices=(1, 2, 3, 4), help="the lab the solution is for")
-    p.add_argument("--out", help="renders/NAME.mp4, .gif (a video), .png (the run summary figure) or .html (a step-through viewer)")
-    p.add_argument("--robot")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--fps", type=float, default=30.0)
-    p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per video second")
-    p.add_argument("--size", default="800x600", help="video size WIDTHxHEIGHT (default 800x600)")
-    p.add_argument("--frames", help="also write every frame as a PNG into this folder")
-    p.add_argument("--save", help="also save the trajectory (.npz)")
+    p.add_argument("world", type=kinds.WORLD, help=world_help)
+    p.add_argument("--solution", type=kinds.input_file(".py"), metavar="FILE.py",
+                   help="a lab solution file (the lab is detected from what it defines)")
+    p.add_argument("--lab", type=kinds.LAB, metavar="N", help="the lab the solution is for (default: detected from the solution)")
+    p.add_argument("--out", type=kinds.output_file(".mp4", ".gif", ".png", ".html"), metavar="FILE",
+                   help="renders/NAME.mp4, .gif (a video), .png (the run summary figure) or .html (a step-through viewer)")
+    robot(p)
+    poses(p)
+    seed(p, "simulation seed")
+    p.add_argument("--fps", type=fps, default=30.0, help=fps_help)
+    p.add_argument("--speedup", type=speedup, default=1.0, help=speedup_help)
+    p.add_argument("--size", type=kinds.SIZE, default=(800, 600), metavar="WIDTHxHEIGHT",
+                   help="video size in pixels (default: 800x600)")
+    p.add_argument("--frames", type=kinds.OUTPUT_FOLDER, metavar="DIR", help="also write every frame as a PNG into this folder")
+    p.add_argument("--save", type=kinds.output_file(".npz"), metavar="FILE.npz", help="also save the trajectory (.npz)")
     p.add_argument("--open", action="store_true", help="open the .html viewer page in the default browser")
+
     p = add("view", cmd_view, "a saved trajectory (.npz) as a step-through viewer page (.html)")
-    p.add_argument("run", help="a trajectory file (.npz) from --save, `drive --save` or Trajectory.save")
-    p.add_argument("--out", help="the page (default: the trajectory's name with .html)")
-    p.add_argument("--world", help="the world it was driven in (default: the one the trajectory names)")
-    p.add_argument("--robot", help=argparse.SUPPRESS)
+    p.add_argument("run", type=kinds.TRAJECTORY, help="a trajectory file (.npz) from --save, `drive --save` or Trajectory.save")
+    p.add_argument("--out", type=kinds.output_file(".html"), metavar="FILE.html",
+                   help="the page (default: the trajectory's name with .html)")
+    p.add_argument("--world", type=kinds.WORLD, help="the world it was driven in (default: the one the trajectory names)")
     p.add_argument("--open", action="store_true", help="open the page in the default browser")
+
     add("worlds", cmd_worlds, "list the built-in obstacle courses")
+
     p = add("show", cmd_show, "print a summary of a world file")
-    p.add_argument("world", help="a built-in world name or a .toml file")
-    p.add_argument("--robot", help="robot preset (e-puck, sparki, turtlebot3-burger)")
+    p.add_argument("world", type=kinds.WORLD, help=world_help)
+    robot(p)
+    poses(p)
+
     p = add("drive", cmd_drive, "drive open loop with fixed wheel commands and print a summary")
-    p.add_argument("world", nargs="?", default="empty")
-    p.add_argument("--commands", default="3,3,2;-2,2,1;4,2,3",
+    p.add_argument("world", nargs="?", type=kinds.WORLD, default="empty", help=world_help + " (default: %(default)s)")
+    p.add_argument("--commands", type=kinds.COMMANDS, default="3,3,2;-2,2,1;4,2,3",
                    help="'left,right,seconds;…' wheel speeds in rad/s (default: %(default)s)")
-    p.add_argument("--robot")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--encoder-noise", type=float, default=None, help="encoder noise std [ticks per tick]")
-    p.add_argument("--save", help="write the trajectory to this .npz file")
+    robot(p)
+    seed(p, "simulation seed (encoder noise)")
+    p.add_argument("--encoder-noise", type=kinds.number(at_least=0), default=None,
+                   help="encoder noise std [ticks per tick] (default: the robot's)")
+    p.add_argument("--save", type=kinds.output_file(".npz"), metavar="FILE.npz", help="write the trajectory to this .npz file")
     from .grading.cli import register as register_grading
 
     register_grading(add)
@@ -322,14 +383,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a bad argument (one line already printed)
+        return int(exc.code or 0)
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_BAD_INPUT
     try:
         status = args.func(args)
     except InputError as exc:
-        print(f"sandbox {args.command}: {exc}", file=sys.stderr)
+        print(f"{args.prog}: {exc}", file=sys.stderr)
         status = getattr(exc, "exit_status", EXIT_BAD_INPUT)  # 3: the instructor's side is at fault
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -22,6 +22,8 @@ EXIT_FAILED_CHECKS = 1
 
 def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argparse.ArgumentParser]) -> argparse.ArgumentParser:
     """Add the ``lab`` command with the helper ``add(name, func, help)`` of ``sandbox.cli.build_parser``."""
+    from . import cli_args as kinds
+
     parser = add("lab", cmd_lab, "the labs: list them, show a challenge, run or check a solution")
     actions = parser.add_subparsers(dest="lab_action", metavar="ACTION")
 
@@ -30,21 +32,21 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
 
     p = actions.add_parser("show", help="print a lab's challenge text and its tests",
                            description="Print a lab's challenge text (its README) and the tests it is graded on.")
-    p.add_argument("lab", help="lab number (1–4), folder name or path")
+    p.add_argument("lab", type=kinds.LAB, help="lab number (1–4), folder name or path")
     p.set_defaults(lab_func=_cmd_show)
 
     p = actions.add_parser("run", help="run a solution on the lab's course and print a summary",
                            description="Run a solution (the lab's reference solution when none is given) on the "
                                        "lab's default course, or on --world, and print a summary.")
-    p.add_argument("lab", help="lab number (1–4), folder name or path")
-    p.add_argument("--solution", metavar="FILE", help="your solution file (default: the lab's reference)")
-    p.add_argument("--world", metavar="W", help="a built-in world or a .toml file, from its start to its goal")
-    p.add_argument("--seed", type=int, default=0, help="simulation seed (encoder noise)")
+    p.add_argument("lab", type=kinds.LAB, help="lab number (1–4), folder name or path")
+    p.add_argument("--solution", metavar="FILE", type=kinds.input_file(".py"), help="your solution file (default: the lab's reference)")
+    p.add_argument("--world", metavar="W", type=kinds.WORLD, help="a built-in world or a .toml file, from its start to its goal")
+    p.add_argument("--seed", type=kinds.SEED, default=0, help="simulation seed (encoder noise)")
     p.add_argument("--step", nargs="?", const="auto", choices=("auto", "tick", "waypoint"), default=None,
                    help="pause after every control tick (lab 4: every waypoint) until Enter; "
                         "a number skips that many, c runs to the end, q quits; end of input runs to the end")
-    p.add_argument("--save", metavar="FILE", help="write the trajectory to this .npz file")
-    p.add_argument("--view", nargs="?", const="", metavar="FILE",
+    p.add_argument("--save", metavar="FILE", type=kinds.output_file(".npz"), help="write the trajectory to this .npz file")
+    p.add_argument("--view", nargs="?", const="", metavar="FILE", type=kinds.output_file(".html"),
                    help="write a step-through viewer page (.html; default renders/labN-SOLUTION.html)")
     p.add_argument("--open", action="store_true", help="open the viewer page in the default browser (implies --view)")
     p.set_defaults(lab_func=_cmd_run)
@@ -52,10 +54,10 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
     p = actions.add_parser("check", help="run the lab's public checks on a solution",
                            description="Run the lab's public checks on a solution and say what passed, with a "
                                        "hint for each failure. Exit status 0 when every check passes, 1 otherwise.")
-    p.add_argument("lab", help="lab number (1–4), folder name or path")
-    p.add_argument("--solution", metavar="FILE", help="your solution file (default: the lab's reference)")
+    p.add_argument("lab", type=kinds.LAB, help="lab number (1–4), folder name or path")
+    p.add_argument("--solution", metavar="FILE", type=kinds.input_file(".py"), help="your solution file (default: the lab's reference)")
     p.add_argument("--hidden", action="store_true", help="include the hidden tests (instructors)")
-    p.add_argument("--hidden-dir", metavar="DIR", help="extra hidden tests: DIR/<lab folder>.toml (implies --hidden)")
+    p.add_argument("--hidden-dir", metavar="DIR", type=kinds.INPUT_FOLDER, help="extra hidden tests: DIR/<lab folder>.toml (implies --hidden)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(lab_func=_cmd_check)
     return parser
@@ -104,12 +106,24 @@ def _deg(angle: float) -> str:
     return "   nan°" if not math.isfinite(angle) else f"{math.degrees(angle):+7.1f}°"
 
 
-def _speeds(pair, saturated=(False, False)) -> str:
-    return "[" + ", ".join(f"{v:+6.2f}{'*' if s else ' '}" for v, s in zip(pair, saturated)) + "]"
+def _speeds(pair, marks=(False, False), mark="*") -> str:
+    return "[" + ", ".join(f"{v:+6.2f}{mark if m else ' '}" for v, m in zip(pair, marks)) + "]"
+
+
+#: The step view's legend, printed above its first line.
+STEP_LEGEND = ("time [s] · true pose (x [m], y [m], θ) · ρ [mm], α, η [rad] to the target · wheel speeds "
+               "[rad/s] requested and applied; * beyond the speed limit, ~ held back by the acceleration limit")
+
+
+def held_back(info) -> tuple[bool, bool]:
+    """Which wheels the acceleration limit kept from the (speed-limited) request during the tick."""
+    limit = info.limit
+    return tuple(abs(a - min(max(r, -limit), limit)) > 1e-6 for r, a in zip(info.requested, info.applied))
 
 
 def format_tick(info) -> str:
-    """One line of the step-through view (``*`` marks a request beyond the wheel limit)."""
+    """One line of the step-through view: ``*`` marks a request beyond the wheel's speed limit,
+    ``~`` a wheel the acceleration limit held back (see :data:`STEP_LEGEND`)."""
     p = info.pose
     parts = [f"t {info.t:8.3f} s", f"pose ({p.x:6.3f}, {p.y:6.3f}, {_deg(p.theta)})"]
     if info.estimate is not None:
@@ -119,12 +133,15 @@ def format_tick(info) -> str:
     if math.isfinite(info.rho):
         eta = "   —  " if not math.isfinite(info.eta) else f"{info.eta:+6.3f}"
         parts.append(f"ρ {info.rho * 1000:7.1f} mm  α {info.alpha:+6.3f}  η {eta}")
+    held = held_back(info)
     parts.append(f"requested {_speeds(info.requested, info.saturated)}")
-    parts.append(f"applied {_speeds(info.applied)}")
+    parts.append(f"applied {_speeds(info.applied, held, '~')}")
     if info.waypoint is not None:
         parts.append(f"waypoint {info.waypoint + 1}/{info.waypoints}")
     if any(info.saturated):
         parts.append("SATURATED")
+    if any(held):
+        parts.append("ACCELERATION LIMIT")
     if info.bumped:
         parts.append("BUMPED")
     if info.note:
@@ -179,12 +196,17 @@ class Stepper:
             self.skip = int(command) - 1
 
 
+def _outcome(result) -> str:
+    """'reached the goal in 12.55 s; …' — the outcome's name only when the message does not start with it."""
+    return result.message if result.message.startswith(result.outcome) else f"{result.outcome}: {result.message}"
+
+
 def run_summary(lab, run, solution_name: str) -> str:
     """A few lines about a finished run."""
     result, course = run.result, run.course
     traj = result.trajectory
     lines = [f"lab {lab.number} on '{course.world.name}' ({course.label}), {course.robot.name}, {solution_name}",
-             f"  outcome          {result.outcome}: {result.message}"]
+             f"  outcome          {_outcome(result)}"]
     if run.course_set.kind != "open_loop":
         lines.append(f"  goal             {course.goal}   final pose {traj.final_pose}")
     else:
@@ -226,6 +248,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if unit == "auto":
             unit = "waypoint" if lab.course_set(lab.run_courses).kind == "waypoints" else "tick"
         on_tick = Stepper(unit)
+        print(STEP_LEGEND)
     try:
         run = run_lab_course(lab, solution, world=args.world, seed=args.seed, on_tick=on_tick)
     except StopRun:

@@ -471,8 +471,13 @@ def _lab_directory(name: int | str | Path, directory: Path) -> Path:
         matches = [p for p in folders if p.name == text or p.name.startswith(text)]
     if len(matches) == 1:
         return matches[0]
+    import difflib
+
     known = ", ".join(p.name for p in folders) or "none"
-    raise LabError(f"unknown lab {text!r}: expected a number, a folder name or a path ({known})")
+    close = difflib.get_close_matches(text.lower(), [p.name for p in folders], n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise LabError(f"unknown lab {text!r}: expected the number or folder name of a lab ({known}) "
+                   f"or the path of a lab folder{hint}")
 
 
 def load_lab(name: int | str | Path | Lab, directory: Path = LABS_DIR) -> Lab:
@@ -682,6 +687,7 @@ class TickInfo:
     waypoint: int | None = None  # index of the waypoint driven to (lab 4)
     waypoints: int = 0
     note: str = ""
+    limit: float = math.inf  # [rad/s] the wheel speed limit (the step view marks what the motors held back)
 
 
 @dataclass(frozen=True)
@@ -722,7 +728,7 @@ def _tick_info(sim: Simulation, tick: int, command, target: Pose | None, bumped:
     applied = tuple(float(v) for v in sim.physics.wheel_speed)
     return TickInfo(tick, sim.time, pose, None if estimate is None else tuple(estimate), target, rho, alpha, eta,
                     (left, right), applied, (abs(left) > limit, abs(right) > limit), bool(bumped),
-                    waypoint, waypoints, note)
+                    waypoint, waypoints, note, limit)
 
 
 def _simulation(course: Course, course_set: CourseSet, **kw) -> Simulation:

@@ -141,6 +141,12 @@ class World:
         _check_poses(world, world.source)
         return world
 
+    def with_poses(self, start: Pose | None = None, goal: Pose | None = None) -> "World":
+        """The same course from another start and/or to another goal (validated again)."""
+        world = replace(self, start=start or self.start, goal=goal or self.goal)
+        _check_poses(world, world.source)
+        return world
+
     def as_run(self, meta: dict) -> "World":
         """This course as a recorded run had it: scaled, with the run's start, goal and robot
         (``Trajectory.meta`` keys world_scale, start, goal, robot)."""
@@ -206,8 +212,8 @@ class World:
             f"  goal:       {self.goal}",
             f"  obstacles:  {len(self.obstacles)} ({obstacle_text})",
             f"  waypoints:  {len(self.waypoints)}" + (" (fixed in the file)" if self.waypoints else " (planned)"),
-            f"  rates:      physics {s.physics_hz} Hz, control {s.control_hz} Hz; time limit {s.time_limit:g} s",
-            f"  tolerance:  {s.position_tolerance * 1000:g} mm, {s.heading_tolerance:g} rad",
+            f"  rates:      physics {s.physics_hz} Hz, control {s.control_hz} Hz; time limit {s.time_limit:.0f} s",
+            f"  tolerance:  {s.position_tolerance * 1000:.3g} mm, {s.heading_tolerance:.3g} rad",
         ]
         return "\n".join(lines)
 
@@ -220,6 +226,11 @@ def list_worlds(directory: Path = WORLDS_DIR) -> list[Path]:
     return sorted(directory.glob("*.toml"))
 
 
+def builtin_world_names(directory: Path = WORLDS_DIR) -> list[str]:
+    """The names of the built-in worlds: the world files and the ROS maps, sorted."""
+    return sorted({p.stem for p in list_worlds(directory)} | {p.stem for p in directory.glob("*.yaml")})
+
+
 def resolve_world_path(name_or_path: str | Path) -> Path:
     """A built-in world's name ('maze') or a path to a ``.toml`` world file or a ROS map ``.yaml``."""
     path = Path(name_or_path)
@@ -229,8 +240,13 @@ def resolve_world_path(name_or_path: str | Path) -> Path:
         candidate = WORLDS_DIR / f"{name_or_path}{suffix}"
         if candidate.exists():
             return candidate
-    names = ", ".join(p.stem for p in list_worlds())
-    raise WorldError(str(name_or_path), "world", f"expected a built-in world ({names}) or a .toml file")
+    import difflib
+
+    names = builtin_world_names()
+    close = difflib.get_close_matches(str(name_or_path).lower(), names, n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise WorldError(str(name_or_path), "world",
+                     f"expected a built-in world ({', '.join(names)}), a .toml file or a ROS map .yaml{hint}")
 
 
 def load_world(name_or_path: str | Path) -> World:

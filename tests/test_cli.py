@@ -67,12 +67,8 @@ def test_render_a_solution_and_the_reference(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["render", "empty", "--out", "x.avi"], "expected a .mp4, .gif, .png or .html"),
-    (["render", "empty", "--size", "big"], "expected WIDTHxHEIGHT"),
+    # bad option values are checked by the parser: tests/test_cli_options.py walks every one of them
     (["render", "empty", "--solution", "labs/lab3_feedback/template.py", "--out", "t.png"], "not implemented"),
-    (["demo", "--world", "nowhere"], "expected a built-in world"),
-    (["plan", "maze", "--planner", "A*"], "unknown planner"),
-    (["drive", "--commands", "1,2"], "expected 'left,right,seconds'"),
 ])
 def test_bad_input_gets_one_line_and_exit_2(args, message, tmp_path):
     result = sandbox(*args, cwd=tmp_path) if "x.avi" in args else sandbox(*args)

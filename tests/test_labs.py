@@ -258,7 +258,7 @@ def test_run_lab_raises_a_one_line_lab_error_for_student_failures():
     with pytest.raises(LabError) as info:
         labs.run_lab(3, load_lab(3).template_path)
     assert str(info.value) == ("Controller.step is not implemented yet: it raises NotImplementedError "
-                               "(template.py, line 38)")
+                               "(template.py, line 39)")
 
 
 def test_describe_failure_names_the_inner_function():
@@ -410,7 +410,7 @@ def test_cli_bad_input_exits_2_with_one_line():
     for args in (("run", "9"), ("run", "1", "--solution", "no/such/file.py")):
         done = _sandbox(*args)
         assert done.returncode == 2, (args, done.stdout, done.stderr)
-        assert len(done.stderr.strip().splitlines()) == 1 and done.stderr.startswith("sandbox lab: ")
+        assert len(done.stderr.strip().splitlines()) == 1 and done.stderr.startswith(f"sandbox lab {args[0]}: ")
         assert "Traceback" not in done.stderr
     # a file that does not load is graded (0 points, the reason in the report): exit 1, as `grade`
     broken = _sandbox("check", "1", "--solution", "tests/mistakes/syntax_error.py")

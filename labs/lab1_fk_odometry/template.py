@@ -4,8 +4,9 @@ Fill in the four functions below (replace each `raise NotImplementedError`). Pla
 `math` (and `numpy` if you like); do not import `sandbox`. Conventions: x right, y up, z out of
 the table, θ counter-clockwise from +x; metres, seconds, radians.
 
-Try it:   sandbox lab run 1 --solution template.py --step
-Check it: sandbox lab check 1 --solution template.py
+Copy it:  cp labs/lab1_fk_odometry/template.py my_lab1.py   (git ignores my_lab*.py)
+Try it:   sandbox lab run 1 --solution my_lab1.py --step
+Check it: sandbox lab check 1 --solution my_lab1.py
 """
 
 import math

@@ -4,8 +4,9 @@ Fill in the three functions below (replace each `raise NotImplementedError`). Pl
 `math` (and `numpy` if you like); do not import `sandbox`. Conventions: x right, y up, z out of
 the table, θ counter-clockwise from +x; metres, seconds, radians.
 
-Try it:   sandbox lab run 2 --solution template.py --step
-Check it: sandbox lab check 2 --solution template.py
+Copy it:  cp labs/lab2_ik_three_command/template.py my_lab2.py   (git ignores my_lab*.py)
+Try it:   sandbox lab run 2 --solution my_lab2.py --step
+Check it: sandbox lab check 2 --solution my_lab2.py
 """
 
 import math

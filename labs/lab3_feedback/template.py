@@ -4,8 +4,9 @@ Fill in Controller.step (and the two helpers, copied from your lab 2). Plain Pyt
 `math` (and `numpy` if you like); do not import `sandbox`. Conventions: x right, y up, z out of
 the table, θ counter-clockwise from +x; metres, seconds, radians.
 
-Try it:   sandbox lab run 3 --solution template.py --step
-Check it: sandbox lab check 3 --solution template.py
+Copy it:  cp labs/lab3_feedback/template.py my_lab3.py   (git ignores my_lab*.py)
+Try it:   sandbox lab run 3 --solution my_lab3.py --step
+Check it: sandbox lab check 3 --solution my_lab3.py
 """
 
 import math

@@ -4,8 +4,9 @@ Fill in WaypointController.step (reuse your lab 3 controller and lab 2 helpers b
 into this file). Plain Python only: `math` (and `numpy` if you like); do not import `sandbox`.
 Conventions: x right, y up, z out of the table, θ counter-clockwise from +x; metres, seconds, radians.
 
-Try it:   sandbox lab run 4 --solution template.py --step
-Check it: sandbox lab check 4 --solution template.py
+Copy it:  cp labs/lab4_waypoints/template.py my_lab4.py   (git ignores my_lab*.py)
+Try it:   sandbox lab run 4 --solution my_lab4.py --step
+Check it: sandbox lab check 4 --solution my_lab4.py
 """
 
 import math

@@ -61,8 +61,9 @@ def cmd_grade(args: argparse.Namespace) -> int:
     if args.make_autograder:
         from .autograder import make_autograder
 
-        if args.submission is None:
-            raise GradingError("grade --make-autograder LAB OUT.zip: expected the zip's path after the lab")
+        if args.submission is None or not args.submission.lower().endswith(".zip"):
+            raise GradingError(f"grade --make-autograder LAB OUT.zip: expected the bundle's .zip path after the lab, "
+                               f"got {args.submission!r}")
         print(f"Gradescope autograder bundle: {make_autograder(args.lab, args.submission, args.hidden)}")
         return 0
     if args.submission is None:
@@ -83,7 +84,7 @@ def cmd_grade(args: argparse.Namespace) -> int:
             write_json(gradescope_out, _gradescope_failure(exc, time.perf_counter() - started))
         raise internal_error(exc) from None
     elapsed = time.perf_counter() - started
-    print(text_report(record))
+    print(text_report(record, verbose=args.verbose))
     if args.json:
         print(f"JSON report: {write_json(args.json, record)}")
     if args.gradescope:
@@ -93,7 +94,10 @@ def cmd_grade(args: argparse.Namespace) -> int:
 
 def cmd_grade_batch(args: argparse.Namespace) -> int:
     from .batch import grade_batch
+    from .grade import GradingError
 
+    if args.scheduler and args.backend != "dask":
+        raise GradingError(f"--scheduler {args.scheduler}: only used with --backend dask")
     result = grade_batch(args.lab, args.folder, args.out, jobs=args.jobs, hidden_dir=args.hidden,
                          isolation=args.isolation, figures=not args.no_figures, backend=args.backend,
                          scheduler=args.scheduler, progress=None if not args.progress else True)
@@ -108,26 +112,39 @@ def cmd_grade_batch(args: argparse.Namespace) -> int:
 
 def register(add) -> None:
     """Add the grading commands to the ``sandbox`` parser (``add(name, func, help)``)."""
+    from .. import cli_args as kinds
+
+    isolation_help = ("how to isolate the student's code: bwrap (bubblewrap namespaces), rlimits (resource limits, "
+                      "seccomp and an audit hook) or auto (bwrap when it works) (default: %(default)s)")
     p = add("grade", cmd_grade, "grade a submission in isolation: report, JSON, Gradescope results")
-    p.add_argument("lab", help="lab number or folder name (1-4)")
-    p.add_argument("submission", nargs="?", help="a .py file or a folder (with --make-autograder: OUT.zip)")
-    p.add_argument("--json", help="also write the machine-readable report here")
+    p.add_argument("lab", type=kinds.LAB, help="lab number or folder name (1-4)")
+    p.add_argument("submission", nargs="?", type=kinds.SUBMISSION,
+                   help="a .py file or a folder (with --make-autograder: OUT.zip)")
+    p.add_argument("--json", type=kinds.output_file(".json"), help="also write the machine-readable report here")
     p.add_argument("--gradescope", action="store_true", help="write Gradescope's results.json")
-    p.add_argument("--out", help="where --gradescope writes (needed outside Gradescope's /autograder layout)")
-    p.add_argument("--hidden", help="a folder of hidden courses (not in the repository)")
-    p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "rlimits"))
-    p.add_argument("--figures", default="renders/grading", help="folder for figures of failed runs")
-    p.add_argument("--no-figures", action="store_true")
+    p.add_argument("--out", type=kinds.output_file(".json"),
+                   help="where --gradescope writes (needed outside Gradescope's /autograder layout)")
+    p.add_argument("--hidden", type=kinds.INPUT_FOLDER, help="a folder of hidden courses (not in the repository)")
+    p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "rlimits"), help=isolation_help)
+    p.add_argument("--figures", type=kinds.OUTPUT_FOLDER, default="renders/grading",
+                   help="folder for figures of failed runs (default: %(default)s/SUBMISSION)")
+    p.add_argument("--no-figures", action="store_true", help="draw no figures of failed runs")
     p.add_argument("--videos", action="store_true", help="also render a video of each failed run")
     p.add_argument("--make-autograder", action="store_true", help="build the Gradescope bundle LAB OUT.zip")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="print the isolation in full (the --json report always has it)")
     p = add("grade-batch", cmd_grade_batch, "grade every submission in a folder into a gradebook (resumable)")
-    p.add_argument("lab")
-    p.add_argument("folder", help="one .py file or sub-folder per submission")
-    p.add_argument("--out", default="renders/gradebook", help="folder for gradebook.csv, reports/ and figures/")
-    p.add_argument("--jobs", type=int, default=2)
-    p.add_argument("--hidden")
-    p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "rlimits"))
-    p.add_argument("--no-figures", action="store_true")
-    p.add_argument("--backend", default="local", choices=("local", "dask"))
-    p.add_argument("--scheduler", help="a Dask scheduler address (default: a local cluster on 127.0.0.1)")
+    p.add_argument("lab", type=kinds.LAB, help="lab number or folder name (1-4)")
+    p.add_argument("folder", type=kinds.INPUT_FOLDER, help="one .py file or sub-folder per submission")
+    p.add_argument("--out", type=kinds.OUTPUT_FOLDER, default="renders/gradebook",
+                   help="folder for gradebook.csv, reports/ and figures/ (default: %(default)s)")
+    p.add_argument("--jobs", type=kinds.whole(1, 256), default=2,
+                   help="submissions graded at the same time (default: %(default)s)")
+    p.add_argument("--hidden", type=kinds.INPUT_FOLDER, help="a folder of hidden courses (not in the repository)")
+    p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "rlimits"), help=isolation_help)
+    p.add_argument("--no-figures", action="store_true", help="draw no figures of failed runs")
+    p.add_argument("--backend", default="local", choices=("local", "dask"),
+                   help="local processes, or a Dask cluster (pip install 'sandbox[cluster]') (default: %(default)s)")
+    p.add_argument("--scheduler", type=kinds.SCHEDULER,
+                   help="a Dask scheduler address, with --backend dask (default: a local cluster on 127.0.0.1)")
     p.add_argument("--progress", action="store_true", help="show the progress bar even when not on a terminal")

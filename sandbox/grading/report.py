@@ -22,6 +22,7 @@ def write_atomic(path: str | Path, text: str) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 → the umask's, as every other output file
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
             fh.flush()
@@ -36,15 +37,22 @@ def write_atomic(path: str | Path, text: str) -> Path:
     return path
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def write_json(path: str | Path, data: Any) -> Path:
     return write_atomic(path, json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n")
 
 
-def _header_notes(record: dict) -> list[str]:
-    """The lines above the tests: isolation used, a file that did not load, a grader failure."""
+def _header_notes(record: dict, verbose: bool = False) -> list[str]:
+    """The lines above the tests: isolation used (its name; ``verbose``: in full), a file that did
+    not load, a grader failure."""
     notes = []
     if record.get("isolation"):
-        notes.append(f"isolation: {record['isolation']}")
+        notes.append(f"isolation: {record['isolation'] if verbose else record['isolation'].split(' (')[0]}")
     if record.get("load_error"):
         notes.append(f"cannot load the submission: {record['load_error']}")
     if record.get("error"):
@@ -52,10 +60,11 @@ def _header_notes(record: dict) -> list[str]:
     return notes
 
 
-def text_report(record: dict) -> str:
-    """The report a student reads: per test PASS/FAIL, points, feedback and a hint."""
+def text_report(record: dict, verbose: bool = False) -> str:
+    """The report a student reads: per test PASS/FAIL, points, feedback and a hint (``verbose``:
+    the isolation in full, as the JSON record has it)."""
     lines = [f"Lab {record['lab']}: {record['title']} — {record['submission']}"]
-    lines += [f"  {line}" for line in _header_notes(record)]
+    lines += [f"  {line}" for line in _header_notes(record, verbose)]
     tests = record.get("tests", [])
     width = max([len(t["name"]) for t in tests] + [10])
     for t in tests:
