@@ -72,8 +72,11 @@ def _load(args: argparse.Namespace):
     from .rosmap import is_ros_map, load_ros_map
     from .world import DEFAULT_WORLD, WorldError, load_world, resolve_world_path
 
-    poses = {key: Pose(x, y, math.radians(heading)) for key in ("start", "goal")
-             if (value := getattr(args, key, None)) is not None for x, y, heading in [value]}
+    poses = {}
+    for key in ("start", "goal"):
+        if getattr(args, key, None) is not None:
+            x, y, heading = getattr(args, key)
+            poses[key] = Pose(x, y, math.radians(heading))
     path = resolve_world_path(getattr(args, "world", None) or DEFAULT_WORLD)
     if is_ros_map(path):
         try:
@@ -166,7 +169,12 @@ def cmd_render(args: argparse.Namespace) -> int:
     html_out = bool(args.out) and Path(args.out).suffix.lower() == ".html"
     if args.open and not html_out:
         raise UserError("--open: expected --out NAME.html (a viewer page to open)")
-    size = args.size
+    suffix = Path(args.out).suffix.lower() if args.out else ".mp4"
+    if suffix not in (".mp4", ".gif") and not args.frames:
+        for flag, value in (("--fps", args.fps), ("--speedup", args.speedup), ("--size", args.size)):
+            if value is not None:
+                raise UserError(f"{flag}: not used for a {suffix} file (only for a video or --frames)")
+    fps, speedup, size = args.fps or 30.0, args.speedup or 1.0, args.size or (800, 600)
     world = _load(args)
     lab_run = None
     if args.solution or args.lab:
@@ -198,11 +206,11 @@ def cmd_render(args: argparse.Namespace) -> int:
     else:
         from .render.video import render_video
 
-        print(f"video: {render_video(world, run.trajectory, out, fps=args.fps, speedup=args.speedup, size=size)}")
+        print(f"video: {render_video(world, run.trajectory, out, fps=fps, speedup=speedup, size=size)}")
     if args.frames:
         from .render.video import save_frames_png
 
-        frames = save_frames_png(world, run.trajectory, args.frames, fps=args.fps, speedup=args.speedup, size=size)
+        frames = save_frames_png(world, run.trajectory, args.frames, fps=fps, speedup=speedup, size=size)
         print(f"{len(frames)} PNG frames in {args.frames}")
     if args.save:
         print(f"trajectory: {run.trajectory.save(args.save)}")
@@ -341,10 +349,9 @@ def build_parser() -> argparse.ArgumentParser:
     robot(p)
     poses(p)
     seed(p, "simulation seed")
-    p.add_argument("--fps", type=fps, default=30.0, help=fps_help)
-    p.add_argument("--speedup", type=speedup, default=1.0, help=speedup_help)
-    p.add_argument("--size", type=kinds.SIZE, default=(800, 600), metavar="WIDTHxHEIGHT",
-                   help="video size in pixels (default: 800x600)")
+    p.add_argument("--fps", type=fps, help=fps_help.replace("%(default)s", "30"))
+    p.add_argument("--speedup", type=speedup, help=speedup_help.replace("%(default)s", "1"))
+    p.add_argument("--size", type=kinds.SIZE, metavar="WIDTHxHEIGHT", help="video size in pixels (default: 800x600)")
     p.add_argument("--frames", type=kinds.OUTPUT_FOLDER, metavar="DIR", help="also write every frame as a PNG into this folder")
     p.add_argument("--save", type=kinds.output_file(".npz"), metavar="FILE.npz", help="also save the trajectory (.npz)")
     p.add_argument("--open", action="store_true", help="open the .html viewer page in the default browser")

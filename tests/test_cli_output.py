@@ -166,8 +166,10 @@ def test_report_files_follow_the_umask(tmp_path):
 @pytest.mark.parametrize("argv, words", [
     (["grade", "--make-autograder", "3", "bundle.tar"], "expected the bundle's .zip path"),
     (["grade-batch", "3", ".", "--scheduler", "tcp://10.0.0.5:8786"], "only used with --backend dask"),
+    (["grade", "--make-autograder", "3", "bundle.zip", "--json", "r.json"], "--json: not used with --make-autograder"),
+    (["render", "empty", "--out", "run.png", "--fps", "10"], "--fps: not used for a .png file"),
 ])
-def test_grading_options_that_would_do_the_wrong_thing_are_refused(argv, words, tmp_path, monkeypatch, capsys):
+def test_options_that_would_do_nothing_or_the_wrong_thing_are_refused(argv, words, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     status, _, err = run(argv, capsys)
     assert status == 2 and words in err and len(err.strip().splitlines()) == 1, err

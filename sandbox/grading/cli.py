@@ -61,6 +61,10 @@ def cmd_grade(args: argparse.Namespace) -> int:
     if args.make_autograder:
         from .autograder import make_autograder
 
+        for flag, value in (("--json", args.json), ("--gradescope", args.gradescope), ("--out", args.out),
+                            ("--no-figures", args.no_figures), ("--videos", args.videos), ("--verbose", args.verbose)):
+            if value:
+                raise GradingError(f"{flag}: not used with --make-autograder (the bundle grades on Gradescope)")
         if args.submission is None or not args.submission.lower().endswith(".zip"):
             raise GradingError(f"grade --make-autograder LAB OUT.zip: expected the bundle's .zip path after the lab, "
                                f"got {args.submission!r}")
