@@ -111,7 +111,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not args.no_picture:
         from .render.plan import save_plan_figure
 
-        out = Path(args.out or f"renders/plan-{world.name}-{result.planner}.png")
+        out = Path(args.out or f"renders/plan-{ascii_name(world.name)}-{ascii_name(result.planner)}.png")
         print(f"picture: {save_plan_figure(world, result, out)}")
     return 0
 
@@ -134,13 +134,18 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(_run_summary(world, run.trajectory))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    print(f"  trajectory: {run.trajectory.save(out / f'demo-{world.name}.npz')}")
+    stem = f"demo-{ascii_name(world.name)}"
+    print(f"  trajectory: {run.trajectory.save(out / f'{stem}.npz')}")
+    pushed = [f"{o.name or o.label} {d * 1000:.0f} mm" for o, d in zip([o for o in world.obstacles if o.movable],
+                                                                        course.boxes_moved) if d > 0.005]
+    if pushed:
+        print(f"  boxes pushed     {', '.join(pushed)}; {course.collisions} contact(s) with walls or fixed obstacles")
     if not args.no_render:
         from .render.summary import save_summary_figure
         from .render.video import render_video
 
-        figure = save_summary_figure(world, run.trajectory, out / f"demo-{world.name}-summary.png")
-        video = render_video(world, run.trajectory, out / f"demo-{world.name}.mp4",
+        figure = save_summary_figure(world, run.trajectory, out / f"{stem}-summary.png")
+        video = render_video(world, run.trajectory, out / f"{stem}.mp4",
                              fps=args.fps or 30.0, speedup=args.speedup or 4.0)
         print(f"  summary figure: {figure}\n  video: {video}")
     return 0 if course.ok else 1
@@ -192,7 +197,7 @@ def cmd_render(args: argparse.Namespace) -> int:
             raise UserError(f"{world.source}: {course.plan.message}")
         run, label = course.run, "reference"
     print(f"{world.name}, {label}: {run.message}")
-    out = Path(args.out or f"renders/{world.name}-{label}.mp4")
+    out = Path(args.out or f"renders/{ascii_name(world.name)}-{ascii_name(label)}.mp4")
     if html_out:
         from .render.viewer import write_lab_viewer, write_viewer
 
@@ -247,6 +252,20 @@ def _open_page(page: Path, wanted: bool) -> None:
 
     if not open_in_browser(page):
         print(f"(no browser to open; open {page.resolve().as_uri()} yourself)")
+
+
+def ascii_name(text: str) -> str:
+    """``text`` as a portable file-name part: ASCII letters, digits, ``.``, ``_`` and ``-`` only.
+
+    >>> ascii_name("doorway×3"), ascii_name("Ünïcode sölution")
+    ('doorway-x3', 'Unicode-solution')
+    """
+    import unicodedata
+
+    text = unicodedata.normalize("NFKD", str(text).replace("×", "-x"))
+    kept = "".join(c if c.isascii() and (c.isalnum() or c in "._-") else ("" if unicodedata.combining(c) else "-")
+                   for c in text)
+    return "-".join(part for part in kept.split("-") if part) or "run"
 
 
 def _run_summary(world, trajectory) -> str:

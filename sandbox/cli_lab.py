@@ -260,7 +260,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.view is not None or args.open:
         from .render.viewer import open_in_browser, write_lab_viewer
 
-        stem = Path(solution).stem if solution else "reference"
+        from .cli import ascii_name
+
+        stem = ascii_name(Path(solution).stem) if solution else "reference"
         page = write_lab_viewer(run, args.view or f"renders/lab{lab.number}-{stem}.html",
                                 title=f"lab {lab.number} · {run.course.world.name} · {stem}")
         print(f"viewer: {page}")

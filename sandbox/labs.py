@@ -855,6 +855,7 @@ def _three_command_run(lab: Lab, course: Course, course_set: CourseSet, submissi
     rho, _, eta = pose_errors(trajectory.final_pose, goal)
     reached = not outcome and goal_reached(trajectory.final_pose, goal, pos_tol, head_tol)
     outcome = outcome or ("reached" if reached else "stopped")
+    trajectory.meta = replace(trajectory.meta, outcome=outcome)  # the figures and the viewer name it
     texts = {"reached": "ended within the goal tolerance", "stopped": "ended outside the goal tolerance",
              "timeout": f"the commands last longer than the {limit:g} s limit"}
     message = (f"{texts[outcome]} after {sim.time:.2f} s; final error ρ = {rho * 1000:.1f} mm, η = {eta:+.3f} rad, "

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from .controllers.waypoints import WaypointFollower
 from .runner import RunResult, run_controller
 from .world import World
@@ -23,7 +25,25 @@ class CourseRun:
 
     @property
     def ok(self) -> bool:
-        return self.run is not None and self.run.reached and self.run.collisions == 0
+        return self.run is not None and self.run.reached and self.collisions == 0
+
+    @property
+    def collisions(self) -> int:
+        """Contact records (one per obstacle and tick) with a wall or a fixed obstacle; a movable box
+        pushed on the way is no collision."""
+        if self.run is None:
+            return 0
+        movable = [i for i, o in enumerate(self.world.obstacles) if o.movable]
+        contacts = self.run.trajectory.contacts
+        return int(len(contacts) - np.isin(contacts[:, 1].astype(int), movable).sum())
+
+    @property
+    def boxes_moved(self) -> list[float]:
+        """How far [m] each movable box was pushed, start to end of the run."""
+        boxes = self.run.trajectory.boxes if self.run is not None else np.zeros((0, 0, 3))
+        if len(boxes) == 0:
+            return []
+        return [float(d) for d in np.hypot(*(boxes[-1, :, :2] - boxes[0, :, :2]).T)]
 
 
 def plan_and_follow(world: World, planner: str = "RRTConnect", seed: int = 0, plan_seed: int | None = None,

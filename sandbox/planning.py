@@ -922,7 +922,7 @@ def plan(
     iterations: int | None = None,
     margin: float | None = None,
     simplify: bool = True,
-    include_movable: bool = True,
+    include_movable: bool | None = None,
     resolution: float = DEFAULT_RESOLUTION,
     turning_radius: float | None = None,
 ) -> PlanResult:
@@ -934,7 +934,8 @@ def plan(
     three footprint radii). Stop: ``time_limit`` [s] and/or ``iterations``, whichever comes
     first; with neither, :data:`DEFAULT_ITERATIONS` (PRMstar: :data:`DEFAULT_PRM_TIME`; it takes
     a time limit only). ``margin`` [m] (default ``world.settings.safety_margin``) is kept beyond
-    the footprint; movable boxes are obstacles unless ``include_movable`` is False.
+    the footprint; movable boxes are obstacles unless ``include_movable`` is False (default: they
+    are, unless the world's ``plan_through_boxes`` setting says the robot pushes them).
     ``resolution`` [m]: the longest step between tested points of a motion near obstacles.
     ``seed`` ≥ 0 fixes OMPL's random numbers (see the module notes on reproducibility).
     ``simplify``: shortcut the path (a fixed, seeded sequence of OMPL steps).
@@ -943,6 +944,8 @@ def plan(
     :class:`PlanningError` for an unknown planner or space, a bad argument, or a start or goal
     outside the bounds or in collision.
     """
+    if include_movable is None:
+        include_movable = not world.settings.plan_through_boxes
     request = _validate(world, robot, start, goal, planner, space, seed, time_limit, iterations, margin,
                         simplify, include_movable, resolution, turning_radius)
     t_setup = _time.perf_counter()

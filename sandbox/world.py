@@ -81,6 +81,7 @@ class WorldSettings:
     heading_tolerance: float = 0.05  # [rad] ...and this heading error
     encoder_noise: float = 0.0  # std of encoder noise [ticks per control period]
     safety_margin: float = 0.01  # [m] extra clearance the planner keeps beyond the footprint
+    plan_through_boxes: bool = False  # the planner treats movable boxes as free space (to be pushed)
 
 
 @dataclass(frozen=True)
@@ -295,6 +296,7 @@ _SETTINGS_TYPES = {
     "heading_tolerance": float,
     "encoder_noise": float,
     "safety_margin": float,
+    "plan_through_boxes": bool,
 }
 
 
@@ -376,7 +378,9 @@ def _read_settings(read: _Reader, value: Any) -> WorldSettings:
     for key, kind in _SETTINGS_TYPES.items():
         if key in table:
             where = f"settings.{key}"
-            if kind is int:
+            if kind is bool:
+                values[key] = read.boolean(table[key], where)
+            elif kind is int:
                 values[key] = read.integer(table[key], where, minimum=1)
             elif key in ("encoder_noise", "safety_margin"):
                 values[key] = read.number(table[key], where, nonnegative=True)

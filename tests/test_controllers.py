@@ -193,7 +193,7 @@ def test_waypoint_follower_passes_fixed_waypoints_in_order(empty):
 
 
 def test_waypoint_follower_gives_up_behind_a_wall():
-    doorway = load_world("doorway")  # a wall across the room at x = 0.8, a door at y 0.54–0.66
+    doorway = load_world("doorway")  # a wall across the room at x = 0.8, a door at y 0.84–0.96
     world = dataclasses.replace(doorway, start=Pose(0.2, 0.3, 0.0), goal=Pose(1.4, 0.3, 0.0))
     follower = WaypointFollower(EPUCK, [world.goal], world.start)
     result = run_controller(world, follower, time_limit=60)

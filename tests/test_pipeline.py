@@ -18,7 +18,10 @@ def test_plan_and_follow_reaches_the_goal_without_collisions(name, robot):
     assert course.plan.solved, course.plan.message
     run = course.run
     assert run.reached, run.message
-    assert run.collisions == 0 and len(run.trajectory.contacts) == 0
+    if world.settings.plan_through_boxes:  # the robot pushes a box out of its way: it touches nothing else
+        assert course.ok and course.collisions == 0 and max(course.boxes_moved) > 0.05
+    else:
+        assert run.collisions == 0 and len(run.trajectory.contacts) == 0
     assert run.final_rho <= world.settings.position_tolerance
     assert abs(run.final_eta) <= world.settings.heading_tolerance
     # the robot drove the planned route, not a detour

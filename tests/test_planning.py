@@ -5,6 +5,7 @@ optimum."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -65,7 +66,7 @@ def assert_clear(world, result, include_movable: bool = True, step: float = 0.00
 def test_every_world_is_solved_by_every_planner(name, planner):
     world = load_world(name)
     result = plan(world, planner=planner, time_limit=0.25 if planner == "PRMstar" else None)
-    assert_clear(world, result)
+    assert_clear(world, result, include_movable=not world.settings.plan_through_boxes)
     start, goal = world.start, world.goal
     assert tuple(result.path[0]) == pytest.approx((start.x, start.y), abs=1e-9)
     assert tuple(result.path[-1]) == pytest.approx((goal.x, goal.y), abs=1e-9)
@@ -106,14 +107,17 @@ def test_margin_defaults_to_the_world_setting_and_can_be_raised():
 
 
 def test_movable_boxes_are_obstacles_unless_excluded():
-    world = load_world("push")
-    around = plan(world)
-    assert_clear(world, around, include_movable=True)
-    assert around.length > math.dist(world.start[:2], world.goal[:2]) + 0.005
-    through = plan(world, include_movable=False)
-    assert through.length == pytest.approx(math.dist(world.start[:2], world.goal[:2]))
-    assert len(through.waypoints) == 1
-    assert world.clearance(dense_points(through.path), include_movable=True).min() < 0  # it drives through a box
+    push = load_world("push")  # plan_through_boxes: the robot pushes the box out of the corridor
+    assert push.settings.plan_through_boxes
+    assert not plan(push, include_movable=True).solved
+    through = plan(push)
+    assert through.solved and np.array_equal(through.path, plan(push, include_movable=False).path)
+    assert_clear(push, through, include_movable=False)
+    assert push.clearance(dense_points(through.path), include_movable=True).min() < 0  # it drives through a box
+    # a world that does not say so keeps its boxes as obstacles
+    world = dataclasses.replace(push, settings=dataclasses.replace(push.settings, plan_through_boxes=False),
+                                obstacles=tuple(o for o in push.obstacles if o.name != "upper block"))
+    assert_clear(world, plan(world), include_movable=True)
 
 
 # --- the validity checker ---------------------------------------------------------------------

@@ -197,7 +197,8 @@ def test_readout_changes_with_time_and_thumbnails_have_none(cluttered, run, rend
     a, b = renderer.frame(1.0), renderer.frame(2.0)
     panel_a, panel_b = a[:, x0 + 1:], b[:, x0 + 1:]
     assert not np.array_equal(panel_a, panel_b)
-    assert FrameRenderer(cluttered, run, size=(320, 240)).layout.panel == "none"
+    assert FrameRenderer(cluttered, run, size=(320, 240)).layout.panel != "none"  # the notebooks' inline size
+    assert FrameRenderer(cluttered, run, size=(240, 180)).layout.panel == "none"
 
 
 def test_bad_inputs_are_refused(cluttered, run, renderer):

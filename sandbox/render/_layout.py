@@ -34,13 +34,13 @@ COLUMN_CHARS = 23
 
 def compute_layout(world: "World", size: tuple[int, int], readout: bool | None) -> Layout:
     """Fit the arena and (if wanted) a readout panel, at the side or below, whichever leaves the
-    arena larger. ``readout=None`` shows it from 480×360 up."""
+    arena larger. ``readout=None`` shows it from 320×200 up."""
     width, height = int(size[0]), int(size[1])
     if width < 16 or height < 16:
         raise ValueError(f"expected a frame size of at least 16×16 pixels, got {width}×{height}")
     ui = ui_scale(width, height)
     if readout is None:
-        readout = width >= 480 and height >= 360
+        readout = width >= 320 and height >= 200
     adv = max(5, int(round(8 * ui)))
     font_px = adv / MONO_ADVANCE
     cell = (adv, int(round(font_px * 1.42)))

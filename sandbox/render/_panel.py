@@ -51,6 +51,11 @@ class Bar:
         return (self.row0 - 2, self.row1 + 2, self.col0 - 1, self.col1 + 1)
 
 
+def _fit(text: str, chars: int) -> str:
+    """``text`` cut to ``chars`` characters, with an ellipsis when it was longer."""
+    return text if len(text) <= chars else text[:chars - 1] + "…"
+
+
 def legend_entries(*, slip: bool, path: bool, waypoints: bool, target: bool, contacts: bool,
                    estimate: bool) -> list[tuple[str, str, str]]:
     """The legend's (style, colour, text) entries for what a run shows."""
@@ -103,7 +108,8 @@ class ReadoutPanel:
             fig.add_artist(figure_rect((px0, py0 + ph - 1, pw, 1), "#d1d5db"))
 
         sections: list[list[list[tuple]]] = [[
-            [(0, title[:COLUMN_CHARS], "title")],
+            *[[(0, _fit(part, COLUMN_CHARS), "title" if i == 0 else "unit")]
+              for i, part in enumerate(title.split(" · ")[:2])],
             [(0, "t", "label"), (3, ("t", 10), "field")],
             [(0, ("target", COLUMN_CHARS), "field")],
             [(0, "ρ", "label"), (3, ("rho", 9), "field"), (13, "m", "unit")],
@@ -231,10 +237,18 @@ class ReadoutPanel:
         return [bar.rect for bar in self.bars]
 
 
+def command_row(trajectory: "Trajectory", row: int) -> int:
+    """The row whose request is shown at ``row``: the last row of a record is the state reached, with
+    no command of its own yet, so it shows the command that brought the robot there."""
+    return row - 1 if row == len(trajectory) - 1 and row > 0 else row
+
+
 def readout_values(trajectory: "Trajectory", row: int, time: float, pose: np.ndarray, goal: Pose,
-                   waypoints: np.ndarray, current: int, end: float) -> dict[str, tuple[str, str]]:
+                   waypoints: np.ndarray, current: int, end: float,
+                   position_tolerance: float = 0.0) -> dict[str, tuple[str, str]]:
     """Each field's (text, colour) at ``time`` [s] (row ``row``, ``pose`` there): ``current`` is
-    the index of the waypoint being driven to, ``end`` the time of the run's last row [s]."""
+    the index of the waypoint being driven to, ``end`` the time of the run's last row [s]. The
+    bearing α is left out (—) within ``position_tolerance`` [m] of the reference: it means nothing there."""
     tr = trajectory
     text, warn, muted, ok = COLORS["text"], COLORS["warn"], COLORS["muted"], COLORS["ok"]
     target = tr.target[row]
@@ -243,6 +257,8 @@ def readout_values(trajectory: "Trajectory", row: int, time: float, pose: np.nda
     rho, alpha, eta = pose_errors(Pose(*pose), ref)
     if not math.isfinite(ref.theta):
         eta = math.nan
+    if rho <= position_tolerance:
+        alpha = math.nan
     k = len(waypoints)
     wp = current
     if known and k and wp < k and math.hypot(waypoints[wp, 0] - target[0],
@@ -252,7 +268,8 @@ def readout_values(trajectory: "Trajectory", row: int, time: float, pose: np.nda
         what = f"→ target ({target[0]:.2f}, {target[1]:.2f})"
     else:
         what = "→ goal"
-    req, app, sat = tr.requested[row], tr.applied[row], tr.saturated[row]
+    c = command_row(tr, row)
+    req, app, sat = tr.requested[c], tr.applied[row], tr.saturated[c]
     status, status_color = "", text
     outcome = (tr.meta or {}).get("outcome")
     if row == len(tr) - 1 and time >= end and isinstance(outcome, str) and outcome:

@@ -34,7 +34,7 @@ from ..geometry import Pose
 from ..robots import Robot
 from ._glyphs import ATLAS_CHARS, GlyphAtlas
 from ._layout import COLUMN_CHARS, Layout, compute_layout, figure_rect
-from ._panel import ReadoutPanel, legend_entries, readout_values
+from ._panel import ReadoutPanel, command_row, legend_entries, readout_values
 from ._pens import Pen, bbox, closed, polygon_codes, segment_codes
 from ._samples import RunSamples
 from ._style import COLORS, DPI, MONO, MONO_ADVANCE, PT, px_to_pt, ui_scale
@@ -93,7 +93,7 @@ def draw_pose_marker(ax: "Axes", pose: Pose, radius: float, color: str, scale: f
 
 
 def draw_world(ax: "Axes", world: "World", *, movable: bool = True, start_goal: bool = True,
-               robot: Robot | None = None, scale: float = 1.0, margin: float = 0.02) -> list:
+               robot: Robot | None = None, scale: float = 1.0, margin: float = 0.02, goal: bool = True) -> list:
     """Draw the arena floor and walls, the obstacles and (optionally) start and goal on ``ax``.
 
     Data coordinates are metres. ``movable=False`` leaves the boxes out (a renderer draws
@@ -117,9 +117,10 @@ def draw_world(ax: "Axes", world: "World", *, movable: bool = True, start_goal: 
         artists.append(patch)
     if start_goal:
         artists += draw_pose_marker(ax, world.start, robot.radius, COLORS["start"], scale, label="start")
-        artists += draw_pose_marker(ax, world.goal, robot.radius, COLORS["goal"], scale, label="goal")
-        artists += ax.plot([world.goal.x], [world.goal.y], marker="+", color=COLORS["goal"],
-                           markersize=5 * scale, markeredgewidth=1.2 * scale, zorder=3)
+        if goal:  # an open-loop drive aims at no goal
+            artists += draw_pose_marker(ax, world.goal, robot.radius, COLORS["goal"], scale, label="goal")
+            artists += ax.plot([world.goal.x], [world.goal.y], marker="+", color=COLORS["goal"],
+                               markersize=5 * scale, markeredgewidth=1.2 * scale, zorder=3)
     ax.set_xlim(xmin - margin, xmax + margin)
     ax.set_ylim(ymin - margin, ymax + margin)
     ax.set_aspect("equal")
@@ -144,11 +145,20 @@ def draw_plan(ax: "Axes", path: np.ndarray | None, waypoints: Sequence[Sequence[
                            markeredgewidth=1.2 * scale, zorder=2.5, label="waypoints")
         if numbers and len(wp) <= 30:
             for i, (x, y, _) in enumerate(wp):
-                artists.append(ax.annotate(str(i + 1), (x, y), xytext=(4 * scale, 4 * scale),
-                                           textcoords="offset points",
+                nx, ny = left_normal(wp[:, :2], i)
+                artists.append(ax.annotate(str(i + 1), (x, y), xytext=(7 * scale * nx, 7 * scale * ny),
+                                           textcoords="offset points", ha="center", va="center",
                                            fontsize=number_size or 7.0 * scale,
                                            color=COLORS["waypoint"], zorder=2.5))
     return artists
+
+
+def left_normal(points: np.ndarray, i: int) -> tuple[float, float]:
+    """The unit normal to the left of a polyline at its point ``i`` (up-right when it has no direction)."""
+    a, b = points[max(i - 1, 0)], points[min(i + 1, len(points) - 1)]
+    dx, dy = float(b[0] - a[0]), float(b[1] - a[1])
+    n = math.hypot(dx, dy)
+    return (-dy / n, dx / n) if n > 1e-9 else (0.7071, 0.7071)
 
 
 # --- the renderer --------------------------------------------------------------------------------
@@ -295,7 +305,7 @@ class FrameRenderer:
         self._circle_vertices, self._circle_codes = unit.vertices.copy(), unit.codes.copy()
         # Robot-frame geometry [m]: wheels at ±d/2, a heading wedge to the front edge.
         rb = self.robot
-        r = max(rb.radius, 3.0 / self.layout.scale)  # at least 3 px, for thumbnails
+        r = max(rb.radius, 6.0 / self.layout.scale)  # at least 6 px, so a thumbnail still shows the front
         self.draw_radius = r
         wl = 2 * rb.wheel_radius * r / rb.radius
         ww = max(rb.wheel_width, 2.0 / self.layout.scale)
@@ -305,9 +315,11 @@ class FrameRenderer:
                       (wl / 2, s * half_axle + ww / 2), (-wl / 2, s * half_axle + ww / 2)])
             for s in (1.0, -1.0)  # left, right
         ]
-        self._heading_local = np.array([(0.92 * r, 0.0), (0.2 * r, 0.38 * r), (0.2 * r, -0.38 * r)])
+        # a notched arrowhead at the front edge: it reads the same way at any heading (a plain
+        # triangle is near-equilateral at this size and can read backwards); the centre stays the body's
+        self._heading_local = np.array([(0.95 * r, 0.0), (0.12 * r, 0.55 * r), (0.38 * r, 0.0), (0.12 * r, -0.55 * r)])
         self._poly4 = polygon_codes(4)
-        self._poly3 = polygon_codes(3)
+        self._arrow = polygon_codes(len(self._heading_local))
 
     # -- public
 
@@ -566,7 +578,7 @@ class FrameRenderer:
         rot = np.array([[c, sn], [-sn, c]])
         for local in self._wheel_local:
             self.pen_wheel.draw(closed(self._to_px(local @ rot + pose[:2])), self._poly4)
-        self.pen_heading.draw(closed(self._to_px(self._heading_local @ rot + pose[:2])), self._poly3)
+        self.pen_heading.draw(closed(self._to_px(self._heading_local @ rot + pose[:2])), self._arrow)
         moved = [self._rect(box) for box in self._marks]
         if self.panel is not None:
             moved += self._readout(buf, time, row, pose)
@@ -587,11 +599,12 @@ class FrameRenderer:
         assert panel is not None
         tr = self.trajectory
         values = readout_values(tr, row, time, pose, self.world.goal, self.waypoints, int(self.current_wp[row]),
-                                self.samples.end)
+                                self.samples.end, self.world.settings.position_tolerance)
         for rect in panel.write(buf, values):  # the panel is not restored between frames
             if self._yuv is not None:
                 convert_rect(buf, self._yuv, rect)
-        return panel.draw_bars(buf, tr.requested[row], tr.applied[row], tr.saturated[row],
+        c = command_row(tr, row)
+        return panel.draw_bars(buf, tr.requested[c], tr.applied[row], tr.saturated[c],
                                self.robot.max_wheel_speed, self._colors)
 
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .analysis import box_vertices, current_waypoints, error_series, reference_poses, run_plan, run_robot
-from .frame import COLORS, draw_plan, draw_pose_marker, draw_world
+from .frame import COLORS, draw_plan, draw_pose_marker, draw_world, left_normal
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -63,7 +63,7 @@ def _map(ax: "Axes", world: "World | None", trajectory: "Trajectory") -> None:
         movable = [o for o in world.obstacles if o.movable]
         boxes = np.asarray(trajectory.boxes, dtype=float)
         pushed = bool(movable) and boxes.shape == (len(trajectory), len(movable), 3)
-        draw_world(ax, world, robot=robot, movable=not pushed)
+        draw_world(ax, world, robot=robot, movable=not pushed, goal=_aims(trajectory))
         if pushed:
             _boxes(ax, movable, boxes)
         path, waypoints = run_plan(world, trajectory)
@@ -86,6 +86,7 @@ def _map(ax: "Axes", world: "World | None", trajectory: "Trajectory") -> None:
         ax.plot(sx, sy, color=COLORS["slip"], linewidth=3.0, label="wheel slip", zorder=4.5)
     bumped = trajectory.bumped.astype(bool)
     if bumped.any():
+        bumped = _sparse_rows(pose, bumped, radius)  # a push touches every tick: a mark per footprint radius
         ax.plot(pose[bumped, 0], pose[bumped, 1], linestyle="none", marker="x", color=COLORS["contact"],
                 markersize=5, markeredgewidth=1.4, label="contact", zorder=5)
     t = trajectory.t
@@ -102,8 +103,9 @@ def _map(ax: "Axes", world: "World | None", trajectory: "Trajectory") -> None:
             if last is not None and np.hypot(*(here - last)) < spacing:
                 continue  # labels would overlap where the robot was slow
             last = here
-            ax.annotate(f"{m:g} s", (pose[i, 0], pose[i, 1]), xytext=(3, -8), textcoords="offset points",
-                        fontsize=6.5, color=COLORS["text"], zorder=6)
+            lx, ly = left_normal(pose[:, :2], int(i))  # to the right of the way driven: waypoint numbers sit left
+            ax.annotate(f"{m:g} s", (pose[i, 0], pose[i, 1]), xytext=(-9 * lx, -9 * ly), textcoords="offset points",
+                        ha="center", va="center", fontsize=6.5, color=COLORS["text"], zorder=6)
     end = trajectory.final_pose
     draw_pose_marker(ax, end, radius, COLORS["robot"], label="end", zorder=6)
     ax.set_xlabel("x [m]")
@@ -111,10 +113,34 @@ def _map(ax: "Axes", world: "World | None", trajectory: "Trajectory") -> None:
     ax.tick_params(labelsize=7)
     handles, labels = ax.get_legend_handles_labels()
     keep = {"boxes (start dashed, end filled)", "driven", "wheel slip", "contact", "pose estimate", "planned path", "waypoints", "start", "goal", "end"}
-    pairs = [(h, l) for h, l in zip(handles, labels) if l in keep]
+    pairs = [(_ring(h) if l in ("start", "goal", "end") else h, l) for h, l in zip(handles, labels) if l in keep]
     if pairs:
         ax.get_figure().legend(*zip(*pairs), loc="lower left", bbox_to_anchor=(0.05, 0.0), ncol=5, fontsize=7,
                                frameon=False)
+
+
+def _sparse_rows(pose: np.ndarray, rows: np.ndarray, spacing: float) -> np.ndarray:
+    """The rows of ``rows`` (a mask) at least ``spacing`` [m] apart along the way driven."""
+    keep = np.zeros_like(rows)
+    last = None
+    for k in np.flatnonzero(rows):
+        if last is None or math.hypot(*(pose[k, :2] - pose[last, :2])) >= spacing:
+            keep[k] = True
+            last = k
+    return keep
+
+
+def _ring(patch):
+    """A legend handle that looks like the ring it names (a patch's own handle is a square)."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], linestyle="none", marker="o", markersize=8, markerfacecolor="none",
+                  markeredgecolor=patch.get_edgecolor(), markeredgewidth=1.4)
+
+
+def _aims(trajectory: "Trajectory") -> bool:
+    """Whether the run drove to a target at all (an open-loop drive does not)."""
+    return bool(np.isfinite(np.asarray(trajectory.target, dtype=float)[:, :2]).any())
 
 
 def _boxes(ax: "Axes", movable: list, boxes: np.ndarray) -> None:
@@ -147,7 +173,8 @@ def summary_figure(world: "World | None", trajectory: "Trajectory", *, figsize: 
 
     fig = Figure(figsize=figsize, dpi=dpi, facecolor="white")
     FigureCanvasAgg(fig)
-    grid = fig.add_gridspec(4, 2, width_ratios=(1.0, 1.15), left=0.06, right=0.98, top=0.90, bottom=0.13,
+    # the right margin holds the time plots' legends, so that none sits on the data
+    grid = fig.add_gridspec(4, 2, width_ratios=(1.0, 1.15), left=0.06, right=0.865, top=0.90, bottom=0.13,
                             wspace=0.18, hspace=0.16)
     ax_map = fig.add_subplot(grid[:, 0])
     axes = [fig.add_subplot(grid[i, 1]) for i in range(4)]
@@ -158,11 +185,14 @@ def summary_figure(world: "World | None", trajectory: "Trajectory", *, figsize: 
     tr = trajectory
     t = tr.t
     robot = run_robot(world, tr) if world is not None else None
-    if world is not None:
+    aims = _aims(tr)
+    tolerance = world.settings.position_tolerance if world is not None else 0.0
+    if world is not None and aims:
         errors = error_series(world, tr)
+        errors[errors[:, 0] <= tolerance, 1] = np.nan  # α means nothing once the position is reached
         to_target = np.isfinite(tr.target[:, :2]).all(axis=1)
-        ref_note = "to the controller's target" if to_target.all() else (
-            "to the target (to the goal where none)" if to_target.any() else "to the goal")
+        ref_note = "to the target" if to_target.all() else (
+            "to the target\n(the goal where none)" if to_target.any() else "to the goal")
         ref = reference_poses(world, tr)
         errors[~np.isfinite(ref[:, 2]), 2] = np.nan
         goal_rho = np.hypot(tr.pose[:, 0] - world.goal.x, tr.pose[:, 1] - world.goal.y)
@@ -178,26 +208,10 @@ def summary_figure(world: "World | None", trajectory: "Trajectory", *, figsize: 
             current = current_waypoints(tr, waypoints, world.goal, max(robot.radius, world.settings.position_tolerance))
             switches = [float(t[k]) for k in np.flatnonzero(np.diff(current)) + 1]
 
-    ax = axes[0]
-    ax.plot(t, errors[:, 0], color=COLORS["trail"], linewidth=1.4, label="ρ " + ref_note)
-    if goal_rho is not None and np.nanmax(np.abs(goal_rho - errors[:, 0]), initial=0.0) > 1e-6:
-        ax.plot(t, goal_rho, color=COLORS["muted"], linewidth=1.0, linestyle=(0, (3, 2)), label="ρ to the goal")
-    if world is not None:
-        ax.axhline(world.settings.position_tolerance, color=COLORS["ok"], linewidth=0.8, linestyle=":",
-                   label=f"tolerance {world.settings.position_tolerance * 1000:g} mm")
-    ax.set_ylabel("ρ [m]")
-    ax.set_ylim(bottom=0)
-    for ax, col, name in ((axes[1], 1, "α"), (axes[2], 2, "η")):
-        ax.plot(t, errors[:, col], color=COLORS["path"] if col == 1 else COLORS["goal"], linewidth=1.3, label=name)
-        ax.set_ylim(-math.pi * 1.08, math.pi * 1.08)
-        ax.set_yticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi], ["−π", "−π/2", "0", "π/2", "π"])
-        ax.set_ylabel(f"{name} [rad]")
-        if col == 2 and world is not None:
-            tol = world.settings.heading_tolerance
-            ax.axhspan(-tol, tol, color=COLORS["ok"], alpha=0.15, linewidth=0)
-        if not np.isfinite(errors[:, col]).any():
-            ax.text(0.5, 0.5, "no heading to compare with (the target has none)" if col == 2 else "no data",
-                    transform=ax.transAxes, ha="center", va="center", fontsize=8, color=COLORS["muted"])
+    if aims:
+        _error_panels(axes[:3], world, t, errors, ref_note, goal_rho)
+    else:
+        _open_loop_panels(axes[:3], tr)
     ax = axes[3]
     limit = robot.max_wheel_speed if robot is not None else None
     for i, (side, color) in enumerate((("L", "#1f6fb4"), ("R", "#e8590c"))):
@@ -213,6 +227,8 @@ def summary_figure(world: "World | None", trajectory: "Trajectory", *, figsize: 
         ax.set_ylim(-min(top, limit * 3), min(top, limit * 3))
     ax.set_ylabel("wheels [rad/s]")
     ax.set_xlabel("simulated time t [s]")
+    from matplotlib.patches import Patch
+
     for ax in axes:
         _shade(ax, saturated, COLORS["slip"], 0.16)
         _shade(ax, bumped, COLORS["bump"], 0.22)
@@ -221,19 +237,18 @@ def summary_figure(world: "World | None", trajectory: "Trajectory", *, figsize: 
         ax.grid(True, color=COLORS["grid"], linewidth=0.6)
         ax.tick_params(labelsize=7)
         ax.yaxis.label.set_size(8)
-        ax.legend(loc="best", fontsize=6.5, frameon=True, framealpha=0.8, ncol=3)
+        handles = ax.get_legend_handles_labels()[0]
+        if ax is axes[-1]:
+            handles += [Patch(color=COLORS["slip"], alpha=0.3, label="saturated"),
+                        Patch(color=COLORS["bump"], alpha=0.35, label="contact")]
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+                  fontsize=6.5, frameon=False, handlelength=1.8)
         if ax is not axes[-1]:
             ax.tick_params(labelbottom=False)
     if len(t) > 1:
         axes[0].set_xlim(t[0], t[-1])
-    from matplotlib.patches import Patch
 
-    axes[-1].legend(handles=axes[-1].get_legend_handles_labels()[0] + [
-        Patch(color=COLORS["slip"], alpha=0.3, label="saturated"),
-        Patch(color=COLORS["bump"], alpha=0.35, label="contact")], loc="best", fontsize=6.5, ncol=4,
-        framealpha=0.8)
-
-    outcome = (tr.meta or {}).get("outcome") or "no outcome recorded"
+    outcome = (tr.meta or {}).get("outcome") or ("open loop (no goal)" if not aims else "no outcome recorded")
     name = world.name if world is not None else (tr.meta or {}).get("world", "unknown world")
     robot_name = robot.name if robot is not None else (tr.meta or {}).get("robot", "")
     fig.suptitle(f"{name} · {robot_name} — {outcome}", x=0.06, y=0.975, ha="left", fontsize=12, fontweight="bold")
@@ -243,10 +258,81 @@ def summary_figure(world: "World | None", trajectory: "Trajectory", *, figsize: 
         return format(v, fmt) if math.isfinite(v) else "—"
 
     stats = (f"{tr.duration:.2f} s, {tr.path_length:.2f} m driven, {tr.collision_count} contact episode(s), "
-             f"saturated {tr.saturation_time():.2f} s; final ρ = {num(final[0], '.3f')} m, "
-             f"α = {num(final[1], '+.2f')} rad, η = {num(final[2], '+.2f')} rad")
+             f"saturated {tr.saturation_time():.2f} s; ")
+    if aims:
+        stats += (f"final ρ = {num(final[0], '.3f')} m, "
+                  + (f"α = {num(final[1], '+.2f')} rad, " if math.isfinite(final[1]) else "")  # α: not at the goal
+                  + f"η = {num(final[2], '+.2f')} rad")
+    else:
+        stats += f"final pose {tr.final_pose}"
+        drift = _drift(tr)
+        if np.isfinite(drift).any():
+            stats += f", odometry drift {drift[-1] * 1000:.1f} mm at the end"
     fig.text(0.06, 0.935, stats, ha="left", fontsize=8.5, color=COLORS["muted"])
     return fig
+
+
+def _drift(tr: "Trajectory") -> np.ndarray:
+    """Distance [m] from the controller's pose estimate to the true pose, per row (NaN without one)."""
+    est = np.asarray(tr.estimate, dtype=float)
+    return np.hypot(est[:, 0] - tr.pose[:, 0], est[:, 1] - tr.pose[:, 1])
+
+
+def _open_loop_panels(axes: list, tr: "Trajectory") -> None:
+    """A run that aims at nothing: the odometry drift (or the distance driven), heading and speeds."""
+    t = tr.t
+    drift = _drift(tr)
+    ax = axes[0]
+    if np.isfinite(drift).any():
+        ax.plot(t, drift * 1000, color=COLORS["estimate"], linewidth=1.4, label="estimate to true pose")
+        ax.set_ylabel("odometry drift [mm]")
+    else:
+        steps = np.hypot(*np.diff(tr.pose[:, :2], axis=0).T)
+        ax.plot(t, np.concatenate([[0.0], np.cumsum(steps)]), color=COLORS["trail"], linewidth=1.4, label="driven")
+        ax.set_ylabel("distance [m]")
+    ax.set_ylim(bottom=0)
+    ax = axes[1]
+    ax.plot(t, tr.pose[:, 2], color=COLORS["path"], linewidth=1.3, label="θ true")
+    est = np.asarray(tr.estimate, dtype=float)[:, 2]
+    if np.isfinite(est).any():
+        ax.plot(t, est, color=COLORS["estimate"], linewidth=1.0, linestyle=(0, (2, 2)), label="θ estimate")
+    ax.set_ylim(-math.pi * 1.08, math.pi * 1.08)
+    ax.set_yticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi], ["−π", "−π/2", "0", "π/2", "π"])
+    ax.set_ylabel("heading θ [rad]")
+    ax = axes[2]
+    if len(t) > 1:
+        dt = np.diff(t)
+        v = np.hypot(*np.diff(tr.pose[:, :2], axis=0).T) / dt
+        w = np.diff(np.unwrap(tr.pose[:, 2])) / dt
+        ax.step(t[:-1], v, where="post", color=COLORS["trail"], linewidth=1.3, label="speed [m/s]")
+        ax.step(t[:-1], w, where="post", color=COLORS["goal"], linewidth=1.0, label="turn rate [rad/s]")
+    ax.set_ylabel("v, ω")
+
+
+def _error_panels(axes: list, world: "World", t: np.ndarray, errors: np.ndarray, ref_note: str,
+                  goal_rho: np.ndarray | None) -> None:
+    """ρ, α and η over time (α left out within the position tolerance)."""
+    ax = axes[0]
+    ax.plot(t, errors[:, 0], color=COLORS["trail"], linewidth=1.4, label="ρ " + ref_note)
+    if goal_rho is not None and np.nanmax(np.abs(goal_rho - errors[:, 0]), initial=0.0) > 1e-6:
+        ax.plot(t, goal_rho, color=COLORS["muted"], linewidth=1.0, linestyle=(0, (3, 2)), label="ρ to the goal")
+    if world is not None:
+        ax.axhline(world.settings.position_tolerance, color=COLORS["ok"], linewidth=0.8, linestyle=":",
+                   label=f"tolerance {world.settings.position_tolerance * 1000:g} mm")
+    ax.set_ylabel("ρ [m]")
+    ax.set_ylim(bottom=0)
+    for ax, col, name in ((axes[1], 1, "α"), (axes[2], 2, "η")):
+        ax.plot(t, errors[:, col], color=COLORS["path"] if col == 1 else COLORS["goal"], linewidth=1.3,
+                label="α (none where ρ ≤ tolerance)" if col == 1 else name)
+        ax.set_ylim(-math.pi * 1.08, math.pi * 1.08)
+        ax.set_yticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi], ["−π", "−π/2", "0", "π/2", "π"])
+        ax.set_ylabel(f"{name} [rad]")
+        if col == 2 and world is not None:
+            tol = world.settings.heading_tolerance
+            ax.axhspan(-tol, tol, color=COLORS["ok"], alpha=0.15, linewidth=0)
+        if not np.isfinite(errors[:, col]).any():
+            ax.text(0.5, 0.5, "no heading to compare with (the target has none)" if col == 2 else "no data",
+                    transform=ax.transAxes, ha="center", va="center", fontsize=8, color=COLORS["muted"])
 
 
 def _metadata(suffix: str) -> dict[str, Any] | None:

@@ -49,7 +49,9 @@ def frame_times(trajectory: "Trajectory", fps: float = 30.0, speedup: float = 1.
     if not len(t):
         raise ValueError("cannot render an empty trajectory (no rows)")
     n = frame_count(float(t[-1] - t[0]), fps, speedup)
-    return np.minimum(t[0] + np.arange(n) * (speedup / fps), t[-1])
+    times = np.minimum(t[0] + np.arange(n) * (speedup / fps), t[-1])
+    times[-1] = t[-1]  # the final frame shows the final state (and the outcome), whatever the rounding
+    return times
 
 
 def _check_rate(fps: float, speedup: float) -> None:

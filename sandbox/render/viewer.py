@@ -74,6 +74,18 @@ def _plain(values: np.ndarray, digits: int | None = None) -> list:
     return clean(out)
 
 
+def _sparse(contacts: np.ndarray, xy: np.ndarray, spacing: float) -> np.ndarray:
+    """Which contact records to mark: a push touches every physics step, one mark per ``spacing`` [m]
+    of each obstacle's contact point is enough (the first of a run of touches is always kept)."""
+    keep = np.zeros(len(contacts), dtype=bool)
+    last: dict[int, np.ndarray] = {}
+    for m, (index, point) in enumerate(zip(contacts[:, 1].astype(int), xy)):
+        if index not in last or math.hypot(*(point - last[index])) >= spacing:
+            keep[m] = True
+            last[index] = point
+    return keep
+
+
 def _obstacles(world: "World") -> list[dict]:
     out = []
     for o in world.obstacles:
@@ -130,6 +142,10 @@ def viewer_data(world: "World", trajectory: "Trajectory", *, title: str | None =
     boxes = np.asarray(trajectory.boxes, dtype=float)
     settings = world.settings
     controller = meta.get("controller")
+    contacts = np.asarray(trajectory.contacts, dtype=float).reshape(-1, 3)
+    contact_xy = contact_points(world, trajectory, RunSamples(world, trajectory))
+    keep = _sparse(contacts, contact_xy, robot.radius)
+    contacts, contact_xy = contacts[keep], contact_xy[keep]
     outcome = outcome or meta.get("outcome") or ("open loop: no goal" if controller == "open loop" else "")
     return {
         "version": DATA_VERSION,
@@ -153,8 +169,8 @@ def viewer_data(world: "World", trajectory: "Trajectory", *, title: str | None =
             "phase": [_text(p, 24) for p in np.asarray(trajectory.phase).tolist()],
             "errors": _plain(errors),
             "boxes": _plain(boxes) if n_box and boxes.shape == (n, n_box, 3) else [],
-            "contacts": _plain(np.asarray(trajectory.contacts, dtype=float).reshape(-1, 3)),
-            "contact_xy": _plain(contact_points(world, trajectory, RunSamples(world, trajectory))),
+            "contacts": _plain(contacts),
+            "contact_xy": _plain(contact_xy),
         },
         "colors": dict(COLORS),
         "estimates": est,

@@ -35,7 +35,7 @@
   const arena = $("arena");
   const fullBox = [xmin - pad, -(ymax + pad), xmax - xmin + 2 * pad, ymax - ymin + 2 * pad];
   arena.setAttribute("viewBox", fullBox.join(" "));
-  const FONT0 = 0.026 * span;  // [m] text height in the arena, seen whole
+  const FONT0 = 0.022 * span;  // [m] text height in the arena, seen whole
   let FONT = FONT0, zoom = 1;
   // layers, bottom to top: the static world, its labels, what moves, its labels
   const layer = (flip) => el("g", flip ? { transform: "scale(1,-1)" } : { "font-size": FONT, "font-family": "system-ui, sans-serif" }, arena);
@@ -270,7 +270,7 @@
   if (D.aims) {
     plot("plot-rho", "ρ: distance to the target", "mm", [{ name: "ρ", color: "#1f6fb4", values: col(0, 1000) }]);
     plot("plot-angles", "α bearing and η heading", "°", [
-      { name: "α (left out at the goal)", color: "#b45309", values: R.errors.map((e, k) => alphaShown(k) ? deg(e[1]) : null) },
+      { name: "α (none where ρ ≤ tolerance)", color: "#b45309", values: R.errors.map((e, k) => alphaShown(k) ? deg(e[1]) : null) },
       { name: "η", color: "#7b61ff", values: col(2, 180 / Math.PI) }]);
   }
   if (estimateViews.length)
@@ -339,13 +339,14 @@
       targetHeading.setAttribute("visibility", "visible");
     } else targetHeading.setAttribute("visibility", "hidden");
     rhoLine.setAttribute("x1", x); rhoLine.setAttribute("y1", y); rhoLine.setAttribute("x2", ref[0]); rhoLine.setAttribute("y2", ref[1]);
-    const rays = 3.0 * r;
+    const arcA = Math.max(2.0 * r, 2.2 * FONT), arcE = arcA + Math.max(0.7 * r, 1.5 * FONT);
+    const rays = arcE + 0.6 * FONT;
     headRay.setAttribute("x1", x); headRay.setAttribute("y1", y);
     headRay.setAttribute("x2", x + rays * Math.cos(th)); headRay.setAttribute("y2", y + rays * Math.sin(th));
     const showAlpha = alphaShown(k);
-    alphaArc.setAttribute("d", showAlpha ? arcPath(x, y, 2.0 * r, th, alpha) : "");
+    alphaArc.setAttribute("d", showAlpha ? arcPath(x, y, arcA, th, alpha) : "");
     const showEta = finite(eta);
-    etaArc.setAttribute("d", showEta ? arcPath(x, y, 2.7 * r, th, eta) : "");
+    etaArc.setAttribute("d", showEta ? arcPath(x, y, arcE, th, eta) : "");
     goalRay.setAttribute("visibility", showEta ? "visible" : "hidden");
     if (showEta) {
       goalRay.setAttribute("x1", x); goalRay.setAttribute("y1", y);
@@ -354,18 +355,24 @@
     // ρ's label beside the middle of its line, on the side away from the α arc
     const lx = ref[0] - x, ly = ref[1] - y, ll = Math.hypot(lx, ly) || 1;
     const side = showAlpha && alpha > 0 ? -1 : 1;
-    const mx = (x + ref[0]) / 2 + side * 1.1 * FONT * ly / ll, my = (y + ref[1]) / 2 - side * 1.1 * FONT * lx / ll;
+    const along = Math.max(0.5, 1 - 3 * FONT / ll);
+    const mx = x + along * lx + side * 1.1 * FONT * ly / ll, my = y + along * ly - side * 1.1 * FONT * lx / ll;
     rhoText.setAttribute("x", mx); rhoText.setAttribute("y", -my + 0.35 * FONT);
     rhoText.setAttribute("text-anchor", "middle");
-    rhoText.textContent = rho > 2 * tolerance ? "ρ " + (rho * 1000).toFixed(0) + " mm" : "";
+    // values beside the geometry once there is room for them (zoomed in, or a large robot); else the symbols
+    const values = zoom > 1 || r > 2.5 * FONT;
+    rhoText.textContent = ll > arcE + 4 * FONT ? "ρ" + (values ? " " + (rho * 1000).toFixed(0) + " mm" : "") : "";
     const label = (node, radius, a, str) => {
       node.setAttribute("x", x + radius * Math.cos(a));
       node.setAttribute("text-anchor", "middle");
       node.setAttribute("y", -(y + radius * Math.sin(a)) + 0.35 * FONT);
       node.textContent = str;
     };
-    label(alphaText, 2.0 * r + 0.9 * FONT, th + (showAlpha ? alpha / 2 : 0), showAlpha ? "α " + signed(deg(alpha), 0) + "°" : "");
-    label(etaText, 2.7 * r + 1.1 * FONT, th + (showEta ? eta / 2 : 0), showEta ? "η " + signed(deg(eta), 0) + "°" : "");
+    // each label sits off its arc's middle; turned away from the other when the two would meet
+    const midA = th + (showAlpha ? alpha / 2 : 0), midE = th + (showEta ? eta / 2 : 0);
+    const apart = Math.abs(Math.atan2(Math.sin(midA - midE), Math.cos(midA - midE))) < 0.5;
+    label(alphaText, arcA + 0.8 * FONT, midA - (apart ? 0.45 : 0), showAlpha ? "α" + (values ? " " + signed(deg(alpha), 0) + "°" : "") : "");
+    label(etaText, arcE + 1.0 * FONT, midE + (apart ? 0.3 : 0), showEta ? "η" + (values ? " " + signed(deg(eta), 0) + "°" : "") : "");
 
     // readouts
     setText("ro-tick", `${k} / ${N - 1}`, k);
