@@ -65,14 +65,14 @@ def test_cells_and_points_convert_both_ways():
 
 
 def test_the_door_stays_open_and_the_walls_are_grown():
-    world = load_world("doorway")  # a 12 cm door for a 7 cm robot, grown by 3.5 + 1 cm each side
+    world = load_world("doorway")  # a 12 cm door (y 0.84–0.96) for a 7 cm robot, grown by 3.5 + 1 cm each side
     grid = occupancy_grid(world)
-    column = grid.cell_of((0.8, 0.6))[1]
+    column = grid.cell_of((0.8, 0.9))[1]
     free_rows = [r for r in range(grid.shape[0]) if not grid.blocked[r, column]]
-    assert free_rows and all(0.54 <= grid.centre((r, column))[1] <= 0.66 for r in free_rows)
-    # 12 − 2 × 4.5 cm leaves y ∈ [0.585, 0.615] m for the centre; the cells at both ends sit exactly
-    # on the border (and rounding puts them out), so two cells of door remain
-    assert free_rows == [59, 60]
+    assert free_rows and all(0.84 <= grid.centre((r, column))[1] <= 0.96 for r in free_rows)
+    # 12 − 2 × 4.5 cm leaves y ∈ [0.885, 0.915] m for the centre; the cells at both ends (88 and 91)
+    # sit exactly on the border, where rounding decides, so two to four cells of door remain
+    assert {89, 90} <= set(free_rows) <= {88, 89, 90, 91}
 
 
 def test_bad_resolution_is_refused():
