@@ -377,7 +377,7 @@
     // readouts
     setText("ro-tick", `${k} / ${N - 1}`, k);
     setText("ro-t", t.toFixed(3) + " s", t);
-    setText("ro-phase", R.phase[k] || "—");
+    setText("ro-phase", R.phase[k] || (k === N - 1 && N > 1 ? "— (the end of the record: no command)" : "—"));
     setText("ro-x", x.toFixed(4) + " m", x);
     setText("ro-y", y.toFixed(4) + " m", y);
     setText("ro-theta", fmtAngle(th), th);
