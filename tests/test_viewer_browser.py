@@ -29,8 +29,10 @@ pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="Debian chromium is not
 @pytest.fixture(scope="module")
 def run():
     world = load_world("empty")
-    trajectory = run_controller(world, GoToPose(world.robot, Pose(0.9, 0.8, math.pi / 2)), time_limit=6.0).trajectory
-    return world, trajectory
+    goal = Pose(0.9, 0.8, math.pi / 2)
+    result = run_controller(world, GoToPose(world.robot, goal), goal=goal, time_limit=12.0)
+    assert result.outcome == "reached"
+    return world, result.trajectory
 
 
 @pytest.fixture(scope="module")
@@ -130,3 +132,13 @@ def test_a_click_on_a_plot_jumps_there(page, run):
     assert abs(trajectory.t[tick] - middle) <= trajectory.t[1] - trajectory.t[0]
     cursor = float(page.get_attribute("#plot-rho .cursor", "x1"))
     assert cursor == pytest.approx(500.0, abs=1000 * (trajectory.t[1] - trajectory.t[0]) / trajectory.duration)
+
+
+def test_alpha_is_drawn_on_the_way_and_left_out_at_the_goal(page, run):
+    _, trajectory = run
+    _slide_to(page, 40)
+    assert page.get_attribute("#alpha-arc", "d") and page.get_attribute("#eta-arc", "d")
+    _slide_to(page, len(trajectory) - 1)
+    assert page.text_content("#ro-alpha").startswith("—") and page.get_attribute("#ro-alpha", "data-value") == ""
+    assert page.get_attribute("#alpha-arc", "d") == "" and page.get_attribute("#eta-arc", "d")
+    assert page.text_content("#outcome") == "reached"

@@ -14,6 +14,7 @@ Only the standard library and numpy are used here; the page's script is ``viewer
 
 from __future__ import annotations
 
+import dataclasses
 import html
 import json
 import math
@@ -119,9 +120,14 @@ def viewer_data(world: "World", trajectory: "Trajectory", *, title: str | None =
     if n == 0:
         raise ViewerError("the trajectory is empty (no rows)")
     meta = dict(trajectory.meta or {})
+    world = world.as_run(meta)  # the run's own start and goal
+    target = np.array(trajectory.target, dtype=float)
+    if n > 1 and not np.isfinite(target[-1, :2]).all():
+        # the last row is the state reached, with no command (nor target) of its own: it keeps the last one
+        target[-1] = target[-2]
+        trajectory = dataclasses.replace(trajectory, target=target)
     robot = run_robot(world, trajectory)
     path, waypoints = run_plan(world, trajectory)
-    target = np.asarray(trajectory.target, dtype=float)
     if np.isfinite(target[:, :2]).any():
         errors = error_series(world, trajectory)
         errors[~np.isfinite(target[:, 2]) & np.isfinite(target[:, 0]), 2] = math.nan  # pass-through: no heading

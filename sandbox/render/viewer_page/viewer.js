@@ -125,8 +125,8 @@
   const rhoLine = el("line", stroke("#1f6fb4", 1.5, { "stroke-dasharray": "5 3" }), geom);
   const headRay = el("line", stroke("#6b7280", 1, { "stroke-dasharray": "2 3" }), geom);
   const goalRay = el("line", stroke("#7b61ff", 1, { "stroke-dasharray": "2 3" }), geom);
-  const alphaArc = el("path", stroke("#b45309", 2), geom);
-  const etaArc = el("path", stroke("#7b61ff", 2), geom);
+  const alphaArc = el("path", stroke("#b45309", 2, { id: "alpha-arc" }), geom);
+  const etaArc = el("path", stroke("#7b61ff", 2, { id: "eta-arc" }), geom);
   const targetMark = el("path", stroke(C.target, 2.2), geom);
   const targetHeading = el("line", stroke(C.target, 2.2), geom);
   const rhoText = text(0, 0, "", halo("#1f6fb4"), liveLabels);
