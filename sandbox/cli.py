@@ -11,7 +11,14 @@ import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
+from .cli_args import ascii_name
 from .errors import InputError
+
+__all__ = [
+    "EXIT_BAD_INPUT", "UserError", "build_parser", "cmd_demo", "cmd_drive", "cmd_plan", "cmd_render", "cmd_show",
+    "cmd_worlds", "entry_point", "main",
+]
+
 
 EXIT_BAD_INPUT = 2
 
@@ -152,8 +159,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _detect_lab(solution: str) -> int:
-    """Which lab a solution file answers, from what it defines (without running it)."""
+    """Which lab a solution file answers, from what it defines (without running it): the lab with
+    the largest share of its student functions and classes defined (then the most, then the
+    highest number)."""
     import ast
+
+    from .labs import list_labs
 
     try:
         tree = ast.parse(Path(solution).read_text(encoding="utf-8"), filename=solution)
@@ -162,11 +173,16 @@ def _detect_lab(solution: str) -> int:
     except SyntaxError as exc:
         raise UserError(f"{solution}, line {exc.lineno}: SyntaxError: {exc.msg}") from None
     names = {node.name for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))}
-    for lab, marker in ((4, "WaypointController"), (3, "Controller"), (2, "three_commands"), (1, "update_odometry")):
-        if marker in names:
-            return lab
-    raise UserError(f"{solution}: expected a lab solution (WaypointController, Controller, three_commands or "
-                    f"update_odometry); name the lab with --lab")
+    scores = []
+    for lab in list_labs():
+        entries = set(lab.functions + lab.classes)
+        found = len(entries & names)
+        if found:
+            scores.append((found / len(entries), found, lab.number))
+    if scores:
+        return max(scores)[2]
+    raise UserError(f"{solution}: expected a lab solution (none of the labs' functions or classes is defined); "
+                    f"name the lab with --lab")
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -188,7 +204,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         lab = args.lab or _detect_lab(args.solution)
         lab_run = run_lab_course(lab, solution=args.solution, world=world, seed=args.seed)
         run = lab_run.result
-        label = Path(args.solution).stem if args.solution else f"lab{lab}-reference"
+        reference = f"lab{lab}" if str(lab).isdigit() else Path(str(lab)).name
+        label = Path(args.solution).stem if args.solution else f"{reference}-reference"
     else:
         from .pipeline import plan_and_follow
 
@@ -252,20 +269,6 @@ def _open_page(page: Path, wanted: bool) -> None:
 
     if not open_in_browser(page):
         print(f"(no browser to open; open {page.resolve().as_uri()} yourself)")
-
-
-def ascii_name(text: str) -> str:
-    """``text`` as a portable file-name part: ASCII letters, digits, ``.``, ``_`` and ``-`` only.
-
-    >>> ascii_name("doorway×3"), ascii_name("Ünïcode sölution")
-    ('doorway-x3', 'Unicode-solution')
-    """
-    import unicodedata
-
-    text = unicodedata.normalize("NFKD", str(text).replace("×", "-x"))
-    kept = "".join(c if c.isascii() and (c.isalnum() or c in "._-") else ("" if unicodedata.combining(c) else "-")
-                   for c in text)
-    return "-".join(part for part in kept.split("-") if part) or "run"
 
 
 def _run_summary(world, trajectory) -> str:

@@ -21,6 +21,12 @@ import sys
 from pathlib import Path
 from typing import Any, Callable, Iterable, NoReturn, Sequence
 
+__all__ = [
+    "COMMANDS", "EXIT_BAD_INPUT", "ascii_name", "INPUT_FOLDER", "Kind", "LAB", "OUTPUT_FOLDER", "PLANNER", "POSE", "Parser",
+    "ROBOT", "SCHEDULER", "SEED", "SIZE", "SPACE", "SUBMISSION", "TRAJECTORY", "VersionAction", "WORLD",
+    "did_you_mean", "input_file", "number", "one_of", "output_file", "whole",
+]
+
 EXIT_BAD_INPUT = 2
 
 
@@ -268,10 +274,10 @@ WORLD = Kind("world", _world, ("nowhere", "mazee", "README.md"), "empty")
 
 
 def _lab(text: str) -> str:
-    from .labs import LABS_DIR, LabError, _lab_directory
+    from .labs import LABS_DIR, LabError, lab_directory
 
     try:
-        _lab_directory(text, LABS_DIR)  # the name only: a broken spec is the command's to report (exit 3)
+        lab_directory(text, LABS_DIR)  # the name only: a broken spec is the command's to report (exit 3)
     except LabError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
     return text
@@ -382,3 +388,17 @@ def _commands(text: str) -> str:
 
 #: Open-loop wheel commands 'left,right,seconds;…' (rad/s, rad/s, s); kept as text, read when driven.
 COMMANDS = Kind("commands", _commands, ("1,2", "1,2,0", "x,y,z"), "3,3,1")
+
+
+def ascii_name(text: str) -> str:
+    """``text`` as a portable file-name part: ASCII letters, digits, ``.``, ``_`` and ``-`` only.
+
+    >>> ascii_name("doorway×3"), ascii_name("Ünïcode sölution")
+    ('doorway-x3', 'Unicode-solution')
+    """
+    import unicodedata
+
+    text = unicodedata.normalize("NFKD", str(text).replace("×", "-x"))
+    kept = "".join(c if c.isascii() and (c.isalnum() or c in "._-") else ("" if unicodedata.combining(c) else "-")
+                   for c in text)
+    return "-".join(part for part in kept.split("-") if part) or "run"

@@ -17,6 +17,9 @@ import sys
 from pathlib import Path
 from typing import Callable, TextIO
 
+__all__ = ["EXIT_FAILED_CHECKS", "Stepper", "StopRun", "cmd_lab", "format_tick", "register", "run_summary"]
+
+
 EXIT_FAILED_CHECKS = 1
 
 
@@ -32,13 +35,13 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
 
     p = actions.add_parser("show", help="print a lab's challenge text and its tests",
                            description="Print a lab's challenge text (its README) and the tests it is graded on.")
-    p.add_argument("lab", type=kinds.LAB, help="lab number (1–4), folder name or path")
+    p.add_argument("lab", type=kinds.LAB, help="lab number, folder name or path (`sandbox lab list`)")
     p.set_defaults(lab_func=_cmd_show)
 
     p = actions.add_parser("run", help="run a solution on the lab's course and print a summary",
                            description="Run a solution (the lab's reference solution when none is given) on the "
                                        "lab's default course, or on --world, and print a summary.")
-    p.add_argument("lab", type=kinds.LAB, help="lab number (1–4), folder name or path")
+    p.add_argument("lab", type=kinds.LAB, help="lab number, folder name or path (`sandbox lab list`)")
     p.add_argument("--solution", metavar="FILE", type=kinds.input_file(".py"), help="your solution file (default: the lab's reference)")
     p.add_argument("--world", metavar="W", type=kinds.WORLD, help="a built-in world or a .toml file, from its start to its goal")
     p.add_argument("--seed", type=kinds.SEED, default=0, help="simulation seed (encoder noise)")
@@ -54,7 +57,7 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
     p = actions.add_parser("check", help="run the lab's public checks on a solution",
                            description="Run the lab's public checks on a solution and say what passed, with a "
                                        "hint for each failure. Exit status 0 when every check passes, 1 otherwise.")
-    p.add_argument("lab", type=kinds.LAB, help="lab number (1–4), folder name or path")
+    p.add_argument("lab", type=kinds.LAB, help="lab number, folder name or path (`sandbox lab list`)")
     p.add_argument("--solution", metavar="FILE", type=kinds.input_file(".py"), help="your solution file (default: the lab's reference)")
     p.add_argument("--hidden", action="store_true", help="include the hidden tests (instructors)")
     p.add_argument("--hidden-dir", metavar="DIR", type=kinds.INPUT_FOLDER, help="extra hidden tests: DIR/<lab folder>.toml (implies --hidden)")
@@ -219,7 +222,7 @@ def run_summary(lab, run, solution_name: str) -> str:
             worst = max(math.hypot(a - c, b - e) for (a, b, _), (c, e, _) in zip(rows, traj.pose))
             lines.append(f"  {name:<22} drift at the end {error * 1000:.1f} mm, at most {worst * 1000:.1f} mm")
     if run.commands:
-        shown = "; ".join(f"[{l:+.3f}, {r:+.3f}] for {d:.3f} s" for l, r, d in run.commands)
+        shown = "; ".join(f"[{left:+.3f}, {right:+.3f}] for {d:.3f} s" for left, right, d in run.commands)
         lines.append(f"  commands         {shown}")
     if run.waypoints:
         planned = f", the planner's path {run.plan.length:.3f} m" if run.plan is not None else ""
@@ -260,7 +263,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.view is not None or args.open:
         from .render.viewer import open_in_browser, write_lab_viewer
 
-        from .cli import ascii_name
+        from .cli_args import ascii_name
 
         stem = ascii_name(Path(solution).stem) if solution else "reference"
         page = write_lab_viewer(run, args.view or f"renders/lab{lab.number}-{stem}.html",
@@ -275,12 +278,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from .grading.checks import InProcessSubmission, run_checks
-    from .labs import load_lab
+    from .grading.checks import run_checks
+    from .labs import load_lab, submission_for
 
     lab = load_lab(args.lab)
-    path = args.solution or lab.solution_path
-    submission = InProcessSubmission(path)  # a file that does not load is graded 0, the reason in the report
+    # a file that does not load is graded 0, the reason in the report; no --solution: the reference
+    submission = submission_for(lab, args.solution)
     hidden = args.hidden or args.hidden_dir is not None
     report = run_checks(lab, submission, include_hidden=hidden, hidden_dir=args.hidden_dir)
     if args.json:

@@ -12,6 +12,12 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+__all__ = [
+    "Pose", "angle_between", "TWO_PI", "circle_signed_distances", "is_convex", "polygon_area", "polygon_signed_distances",
+    "robot_to_world", "rotation_T", "rotation_T_inv", "segment_distances", "wrap_angle", "wrap_angles",
+]
+
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -40,6 +46,11 @@ def wrap_angle(angle: float) -> float:
     return wrapped - math.pi
 
 
+def angle_between(a: float, b: float) -> float:
+    """How far apart two headings are [rad], the short way round: in [0, π]."""
+    return abs(math.remainder(a - b, TWO_PI))
+
+
 def wrap_angles(angles: np.ndarray) -> np.ndarray:
     """Vectorised :func:`wrap_angle` over a numpy array [rad]."""
     wrapped = np.mod(np.asarray(angles, dtype=float) + math.pi, TWO_PI)
@@ -64,13 +75,6 @@ def robot_to_world(pose: Pose, point: Sequence[float]) -> tuple[float, float]:
     c, s = math.cos(pose.theta), math.sin(pose.theta)
     px, py = point
     return pose.x + c * px - s * py, pose.y + s * px + c * py
-
-
-def world_to_robot(pose: Pose, point: Sequence[float]) -> tuple[float, float]:
-    """A point given in the world frame [m] expressed in the robot frame [m]."""
-    c, s = math.cos(pose.theta), math.sin(pose.theta)
-    dx, dy = point[0] - pose.x, point[1] - pose.y
-    return c * dx + s * dy, -s * dx + c * dy
 
 
 # --- distances from points to convex polygons and circles (vectorised) -------------------------

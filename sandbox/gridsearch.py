@@ -17,6 +17,8 @@ from typing import Sequence
 
 import numpy as np
 
+__all__ = ["GridPath", "SQRT2", "STEPS", "grid_optimum", "line_of_sight", "octile", "path_length", "reachable_cells"]
+
 SQRT2 = math.sqrt(2.0)
 STEPS = ((0, 1, 1.0), (1, 0, 1.0), (0, -1, 1.0), (-1, 0, 1.0),
          (1, 1, SQRT2), (1, -1, SQRT2), (-1, 1, SQRT2), (-1, -1, SQRT2))

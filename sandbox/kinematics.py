@@ -14,6 +14,11 @@ import math
 
 from .geometry import Pose, wrap_angle
 
+__all__ = [
+    "forward_kinematics", "integrate_arc", "inverse_kinematics", "odometry_arc", "odometry_euler",
+    "odometry_from_ticks", "pose_errors", "robot_to_world_velocity", "ticks_to_radians", "world_to_robot_velocity",
+]
+
 
 def forward_kinematics(phi_l: float, phi_r: float, r: float, d: float) -> tuple[float, float, float]:
     """Wheel speeds φ̇_L, φ̇_R [rad/s] → robot-frame velocity (ẋ_R [m/s], ẏ_R [m/s], θ̇ [rad/s]).

@@ -21,6 +21,8 @@ import numpy as np
 
 from .world import World
 
+__all__ = ["DEFAULT_RESOLUTION", "OccupancyGrid", "minimum_inflation", "occupancy_grid"]
+
 DEFAULT_RESOLUTION = 0.01  # [m] per cell
 
 

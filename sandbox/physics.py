@@ -22,6 +22,9 @@ from .geometry import Pose, wrap_angle
 from .robots import GRAVITY, Robot
 from .world import World
 
+__all__ = ["ARENA_WALL", "FIRST_OBSTACLE_TYPE", "PhysicsSettings", "PhysicsWorld", "ROBOT_TYPE"]
+
+
 ROBOT_TYPE = 1  # collision type of the chassis; obstacle i has type FIRST_OBSTACLE_TYPE + 1 + i
 FIRST_OBSTACLE_TYPE = 2  # the arena walls; each obstacle gets its own type so contacts name it cheaply
 ARENA_WALL = -1  # obstacle index reported for the arena boundary

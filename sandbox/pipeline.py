@@ -14,6 +14,8 @@ from .controllers.waypoints import WaypointFollower
 from .runner import RunResult, run_controller
 from .world import World
 
+__all__ = ["CourseRun", "plan_and_follow"]
+
 
 @dataclass(frozen=True)
 class CourseRun:

@@ -58,6 +58,14 @@ from .world import Obstacle, World
 
 # --- names and defaults --------------------------------------------------------------------------
 
+__all__ = [
+    "DEFAULT_ITERATIONS", "DEFAULT_PRM_TIME", "DEFAULT_RESOLUTION", "FootprintChecker", "OPTIMISING", "PLANNERS",
+    "PLANNER_NAMES", "PlanResult", "PlanningError", "REPRODUCIBLE", "SPACES", "check_radius", "connected",
+    "default_cell", "dense_points", "describe_stop", "footprint_checker", "nearest_distance", "obstacle_predicate",
+    "plan", "polyline_length", "quiet_exit", "resolve_planner", "resolve_space", "waypoints_from_states",
+]
+
+
 #: Canonical planner names, in the order shown to users.
 PLANNER_NAMES: tuple[str, ...] = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "BITstar", "PRMstar")
 
@@ -162,7 +170,9 @@ class PlanResult:
 @functools.cache
 def _ompl() -> SimpleNamespace:
     """Import OMPL (slow) and silence its console output; once per process."""
-    from ompl import base as ob, geometric as og, util as ou
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
 
     ou.setLogLevel(ou.LOG_NONE)
     ou.noOutputHandler()

@@ -21,6 +21,9 @@ import numpy as np
 from .geometry import Pose
 from .world import Obstacle, World
 
+__all__ = ["ReferencePath", "inflated_polygon", "segment_obstacle_distance", "shortest_path"]
+
+
 _OUTSIDE = 1e-7  # [m] vertices are pushed this far beyond the circumscribed polygon
 _TOL = 1e-12  # [m] distances are compared with this much in favour of the obstacle
 

@@ -5,6 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+__all__ = ["EPUCK", "GRAVITY", "PRESETS", "RangeSensors", "Robot", "SPARKI", "TURTLEBOT3_BURGER", "get_robot"]
+
+
 GRAVITY = 9.81  # [m/s²]
 
 
@@ -61,6 +64,8 @@ class Robot:
 def _deg(*angles: float) -> tuple[float, ...]:
     return tuple(math.radians(a) for a in angles)
 
+
+# The presets below share one shape on purpose: each is data (one Robot(...) with its sources).
 
 # e-puck (GCtronic / EPFL). Wheel radius 20.5 mm, axle 52 mm, max 6.28 rad/s (1000 steps/s of
 # the stepper, 1000 steps per wheel revolution), diameter 70 mm, mass about 150 g, eight IR

@@ -52,7 +52,13 @@ import numpy as np
 from .contracts import short_repr
 from .fields import FieldReader
 from .geometry import Pose
-from .world import World, WorldError, read_text, world_from_dict
+from .worldmodel import World, WorldError, read_text, world_from_dict
+
+__all__ = [
+    "DEFAULT_FREE_THRESH", "DEFAULT_OCCUPIED_THRESH", "MODES", "ROS_MAP_SUFFIXES", "RosMap", "is_ros_map",
+    "load_ros_map", "merge_cells", "read_ros_map", "save_ros_map", "world_from_ros_map",
+]
+
 
 ROS_MAP_SUFFIXES = (".yaml", ".yml")
 MODES = ("trinary", "scale")
@@ -117,10 +123,6 @@ class RosMap:
         h, _ = self.shape
         x0, y0, _ = self.origin
         return h - 1 - math.floor((y - y0) / self.resolution), math.floor((x - x0) / self.resolution)
-
-    def occupancy_grid(self) -> np.ndarray:
-        """The cells as ROS's OccupancyGrid stores them: row 0 at the bottom (y = origin y)."""
-        return self.cells[::-1].copy()
 
 
 # --- reading ------------------------------------------------------------------------------------

@@ -18,6 +18,8 @@ from .sim import Observation, Simulation
 from .trajectory import Trajectory
 from .world import World
 
+__all__ = ["RunResult", "goal_reached", "run_controller"]
+
 
 @dataclass(frozen=True)
 class RunResult:

@@ -21,6 +21,9 @@ from .robots import Robot
 from .trajectory import Trajectory, TrajectoryRecorder
 from .world import World
 
+__all__ = ["CommandError", "Observation", "Simulation"]
+
+
 _NAN3 = (math.nan, math.nan, math.nan)
 
 

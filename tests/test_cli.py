@@ -53,7 +53,8 @@ thickness = 0.02
 def test_render_a_solution_and_the_reference(tmp_path):
     png = tmp_path / "run.png"
     result = sandbox("render", "empty", "--solution", "labs/lab3_feedback/solution.py", "--out", png)
-    assert result.returncode == 0, result.stderr and png.stat().st_size > 1000
+    assert result.returncode == 0, result.stderr
+    assert png.stat().st_size > 1000
     gif = tmp_path / "slalom.gif"
     result = sandbox("render", "slalom", "--out", gif, "--speedup", "16", "--size", "320x240", "--frames", tmp_path / "f")
     assert result.returncode == 0, result.stderr

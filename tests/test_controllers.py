@@ -6,8 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from sandbox.controllers.feedback import (FeedbackGains, GoToPose, clip_each, feedback_step,
-                                          scale_to_limit)
+from sandbox.controllers.feedback import FeedbackGains, GoToPose, clip_each, feedback_step, scale_to_limit
 from sandbox.controllers.odometry import Odometry
 from sandbox.controllers.three_command import ThreeCommandController, three_commands
 from sandbox.controllers.waypoints import WaypointFollower

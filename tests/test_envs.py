@@ -14,8 +14,9 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
-import sandbox.envs as envs  # noqa: E402  (registers the ids)
 from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+import sandbox.envs as envs  # noqa: E402  (registers the ids)
 from sandbox.controllers.feedback import GoToPose  # noqa: E402
 from sandbox.envs import DistanceField, GoToPoseEnv, ObstacleCourseEnv  # noqa: E402
 from sandbox.geometry import Pose  # noqa: E402
@@ -329,13 +330,6 @@ def test_render_keeps_one_renderer_that_follows_the_live_run():
     assert np.array_equal(frame, fresh.frame(-1))
     env.close()
     assert env.renderer is None
-
-
-def test_plain_fallback_frame():
-    env = GoToPoseEnv(render_mode="rgb_array")
-    env.reset(seed=0)
-    frame = envs._plain_frame(env.episode_world, env.simulation.trajectory(), (64, 48))
-    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
 
 
 def test_render_without_mode_returns_none():

@@ -7,7 +7,6 @@ import sys
 import numpy as np
 import pytest
 
-from sandbox.geometry import Pose
 from sandbox.kinematics import odometry_arc
 from sandbox.robots import EPUCK, PRESETS, get_robot
 from sandbox.sim import CommandError, Simulation
@@ -63,7 +62,6 @@ def test_spin_in_place_yaw_rate(sign):
 def test_unequal_wheels_follow_the_analytic_arc():
     left, right = 3.0, 5.0
     sim = Simulation(open_floor())
-    start = drive_to_speed = None
     sim.reset(0)
     start = drive(sim, (left, right), 0.5).pose
     end = drive(sim, (left, right), 5.0).pose

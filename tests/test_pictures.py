@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
 
 from sandbox.cli import ascii_name, main
-from sandbox.geometry import Pose
 from sandbox.render._panel import readout_values
 from sandbox.sim import Simulation
 from sandbox.trajectory import Trajectory

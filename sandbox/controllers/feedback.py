@@ -20,6 +20,8 @@ from ..geometry import Pose
 from ..kinematics import inverse_kinematics, pose_errors
 from ..robots import Robot
 
+__all__ = ["FeedbackGains", "FeedbackStep", "GoToPose", "clip_each", "feedback_step", "scale_to_limit"]
+
 
 @dataclass(frozen=True)
 class FeedbackGains:

@@ -6,6 +6,8 @@ from ..geometry import Pose
 from ..kinematics import odometry_from_ticks
 from ..robots import Robot
 
+__all__ = ["Odometry"]
+
 
 class Odometry:
     """Integrates encoder increments [ticks] into a pose estimate, starting from a known pose."""

@@ -5,8 +5,12 @@ from __future__ import annotations
 from ..contracts import ContractError, wheel_commands
 from ..errors import InputError
 from ..robots import Robot
+from ..sim import Simulation
 from ..trajectory import Trajectory
 from ..world import World
+
+__all__ = ["CommandListError", "DEMO_COMMANDS", "parse_commands", "run_open_loop"]
+
 
 # forward, spin left, a long right-hand arc, forward again: (left, right [rad/s], seconds)
 DEMO_COMMANDS = "4,4,2;-2,2,1.2;5,3,4;4,4,2"
@@ -27,8 +31,6 @@ def parse_commands(text: str) -> list[tuple[float, float, float]]:
 def run_open_loop(world: World, commands: list[tuple[float, float, float]], seed: int = 0,
                   encoder_noise: float | None = None, robot: Robot | None = None) -> Trajectory:
     """Play the commands back in the physics and return the trajectory."""
-    from ..sim import Simulation
-
     sim = Simulation(world, robot=robot, encoder_noise=encoder_noise)
     sim.reset(seed)
     for i, (left, right, duration) in enumerate(commands):

@@ -13,6 +13,8 @@ from ..geometry import Pose, wrap_angle
 from ..kinematics import inverse_kinematics
 from ..robots import Robot
 
+__all__ = ["ThreeCommandController", "three_commands"]
+
 
 def three_commands(
     pose: Pose, goal: Pose, robot: Robot, speed_fraction: float = 0.5, control_dt: float = 0.05

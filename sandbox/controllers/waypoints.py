@@ -13,9 +13,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..geometry import Pose
+from ..geometry import Pose, angle_between
 from ..robots import Robot
 from .feedback import FeedbackGains, FeedbackStep, feedback_step, scale_to_limit
+
+__all__ = ["WaypointFollower", "WaypointSettings"]
 
 
 @dataclass(frozen=True)
@@ -81,7 +83,7 @@ class WaypointFollower:
         a, b, c = self.previous, self.target, self.waypoints[self.index + 1]
         h1 = math.atan2(b.y - a.y, b.x - a.x)
         h2 = math.atan2(c.y - b.y, c.x - b.x)
-        return abs(math.remainder(h2 - h1, 2 * math.pi)) > self.settings.sharp_turn
+        return angle_between(h2, h1) > self.settings.sharp_turn
 
     def _remaining(self, pose: Pose, target: Pose, final: bool, distance: float) -> float:
         """What is left to do on this leg [m]: the distance, plus the turning still needed counted
@@ -95,12 +97,12 @@ class WaypointFollower:
         """
         has_heading = final and not math.isnan(target.theta)
         if has_heading and distance < 2 * self.gains.leave_distance:
-            turn = abs(math.remainder(target.theta - pose.theta, 2 * math.pi))
+            turn = angle_between(target.theta, pose.theta)
         else:
             bearing = math.atan2(target.y - pose.y, target.x - pose.x)
-            turn = abs(math.remainder(bearing - pose.theta, 2 * math.pi))
+            turn = angle_between(bearing, pose.theta)
             if has_heading:
-                turn += abs(math.remainder(target.theta - bearing, 2 * math.pi))
+                turn += angle_between(target.theta, bearing)
         return distance + turn * self.robot.max_speed / self.robot.max_yaw_rate
 
     def step(self, obs) -> tuple[float, float]:

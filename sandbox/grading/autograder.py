@@ -15,9 +15,17 @@ import subprocess
 import sys
 import tempfile
 import zipfile
+from importlib import metadata
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+from ..folders import data_folder, public_files
+from ..labs import load_lab
+from .grade import GradingError, InstructorError
+
+__all__ = ["PACKAGE_DIR", "PYPROJECT", "RUN_AUTOGRADER", "SETUP_SH", "bundle_files", "make_autograder", "pyproject"]
+
+
+PACKAGE_DIR = Path(__file__).resolve().parents[1]  # the sandbox package, wherever it is installed
 
 SETUP_SH = """#!/usr/bin/env bash
 # Gradescope image set-up: Python ≥ 3.11, bubblewrap when the image allows it, and the sandbox.
@@ -40,8 +48,8 @@ if [ -z "$python" ]; then
 fi
 apt-get install -y -qq bubblewrap >/dev/null || echo "bubblewrap unavailable: the grader falls back to rlimits"
 "$python" -m venv /autograder/venv
-# editable: the package is imported from /autograder/source (its labs/ and worlds/ sit next to it),
-# and there is no second copy in site-packages for a submission to read
+# editable: the package is imported from /autograder/source (its labs/ and worlds/ sit next to it,
+# as in a checkout), and there is no second copy in site-packages for a submission to read
 /autograder/venv/bin/pip install -q -e /autograder/source
 """
 
@@ -71,7 +79,41 @@ echo "run_autograder: the grader stopped with exit status $status" >&2
 exit "$status"
 """
 
-_INCLUDE = ("pyproject.toml", "README.md", "sandbox", "worlds", "labs")
+PYPROJECT = """# Written by `sandbox grade --make-autograder` from the installed package's metadata.
+[build-system]
+requires = ["setuptools>=68"]
+build-backend = "setuptools.build_meta"
+
+[project]
+name = "sandbox"
+version = "{version}"
+requires-python = "{requires_python}"
+dependencies = [
+{dependencies}]
+
+[tool.setuptools]
+packages = {{ find = {{ include = ["sandbox*"] }} }}
+"""
+
+
+def pyproject() -> str:
+    """A pyproject.toml for the bundle: this package's name, version and run-time dependencies."""
+    meta = metadata.metadata("sandbox")
+    requires = [r for r in (metadata.requires("sandbox") or []) if "extra ==" not in r]
+    return PYPROJECT.format(version=meta["Version"], requires_python=meta.get("Requires-Python") or ">=3.11",
+                            dependencies="".join(f'    "{r}",\n' for r in requires))
+
+
+def bundle_files() -> list[tuple[str, Path]]:
+    """(name in the bundle, file) for the package and the public worlds and labs, in a checkout's
+    layout: sandbox/, worlds/, labs/. The same whether this package is a checkout or installed
+    from a wheel; no reference solution comes with them."""
+    files = [(f"sandbox/{p.relative_to(PACKAGE_DIR)}", p) for p in sorted(PACKAGE_DIR.rglob("*"))
+             if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc"
+             and p.relative_to(PACKAGE_DIR).parts[0] != "_data"]
+    for top in ("worlds", "labs"):
+        files += [(f"{top}/{name}", data_folder(top) / name) for name in public_files(top)]
+    return files
 
 
 def _executable(info: zipfile.ZipInfo) -> zipfile.ZipInfo:
@@ -92,26 +134,28 @@ def make_autograder(lab, out_zip: str | Path, hidden_dir: str | Path | None = No
     With ``self_check`` (what ``sandbox grade --make-autograder`` does) the bundle is first
     unpacked into a scratch Gradescope layout and made to grade the lab's reference solution; the
     zip is written only when the reference gets full marks, else :class:`InstructorError` says why.
+    An installed package has no reference solutions: there the bundle is not self-checked
+    (:func:`can_self_check` says so beforehand).
     """
-    from ..labs import load_lab
-    from .grade import InstructorError
-
     lab = load_lab(lab)
     if hidden_dir is not None and not Path(hidden_dir).is_dir():
-        from .grade import GradingError
-
         raise GradingError(f"{hidden_dir}: --hidden: expected a folder of hidden courses")
     out_zip = Path(out_zip)
     out_zip.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".autograder-", dir=out_zip.parent) as scratch:
         draft = Path(scratch) / out_zip.name
         _write_bundle(lab, draft, hidden_dir)
-        if self_check:
+        if self_check and can_self_check(lab):
             problem = check_bundle(draft, lab)
             if problem:
                 raise InstructorError(f"{out_zip}: not written: {problem}")
         os.replace(draft, out_zip)
     return out_zip
+
+
+def can_self_check(lab) -> bool:
+    """Whether the lab's reference solution is here to check a bundle with (not in a wheel install)."""
+    return lab.solution_path.is_file()
 
 
 def _lab_folder_in_bundle(lab) -> str:
@@ -138,10 +182,12 @@ def _write_bundle(lab, out_zip: Path, hidden_dir: str | Path | None) -> None:
 
         add_text("setup.sh", SETUP_SH, executable=True)
         add_text("run_autograder", RUN_AUTOGRADER.format(lab=lab_folder, hidden=hidden_arg), executable=True)
-        for top in _INCLUDE:
+        add_text("pyproject.toml", pyproject())
+        for name, f in bundle_files():
             # a lab folder from outside the repository replaces a built-in one of the same name
-            add_tree(ROOT / top, top, skip=lab_folder if top == "labs" else None)
-        add_tree(lab.directory, lab_folder)
+            if not name.startswith(lab_folder + "/"):
+                bundle.writestr(_regular(name), f.read_bytes())
+        add_tree(lab.directory, lab_folder)  # the graded lab whole: its reference too, when it is here
         if hidden_dir:
             add_tree(Path(hidden_dir), "hidden")
 

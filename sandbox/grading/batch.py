@@ -22,9 +22,16 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from ..labs import load_lab
+from ..progress import Progress
+from .distributed import run_on_dask
 from .grade import GradingError, grade_submission, submission_digest, submission_name
 from .class_report import ClassReport, write_class_report
 from .report import text_report, write_atomic, write_json
+
+__all__ = [
+    "BatchResult", "Job", "already_graded", "find_submissions", "grade_batch", "grade_job",
+    "lab_digest", "plan_jobs", "remove_stale_temporaries", "save_record", "write_gradebook",
+]
 
 
 @dataclass(frozen=True)
@@ -147,28 +154,6 @@ def write_gradebook(out: Path, jobs: list[Job]) -> Path:
     return write_atomic(out / "gradebook.csv", buffer.getvalue())
 
 
-class ProgressBar:
-    """A one-line progress bar on stderr (silent when stderr is not a terminal, unless forced)."""
-
-    def __init__(self, total: int, label: str, enabled: bool | None = None):
-        self.total, self.label, self.done = total, label, 0
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
-        self.start = time.monotonic()
-
-    def advance(self, note: str = "") -> None:
-        self.done += 1
-        if not self.enabled:
-            return
-        width = 30
-        filled = round(width * self.done / max(self.total, 1))
-        elapsed = time.monotonic() - self.start
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-                         f"{elapsed:5.1f} s {note[:30]:<30}")
-        if self.done >= self.total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-
 def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_dir: str | Path | None = None,
                 isolation: str = "auto", figures: bool = True, backend: str = "local", scheduler: str | None = None,
                 progress: bool | None = None, on_record: Callable[[dict], None] | None = None) -> BatchResult:
@@ -185,7 +170,8 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
     skipped = len(all_jobs) - len(todo)
     hidden = str(hidden_dir) if hidden_dir else None
     figures_dir = str(out / "figures") if figures else None
-    bar = ProgressBar(len(todo), f"grading lab {lab.number}", progress)
+    bar = Progress(len(todo), f"grading lab {lab.number}", sys.stderr.isatty() if progress is None else progress,
+                   unit="submissions", rate_unit="per s")
     failed = 0
 
     def finish(record: dict) -> None:
@@ -193,21 +179,17 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
         failed += bool(record.get("error"))
         record["spec_digest"] = spec_digest  # a changed spec changes every key: everyone is regraded
         save_record(out, record)
-        bar.advance(record["submission"])
+        bar.update()
         if on_record is not None:
             on_record(record)
 
     # workers load the lab from its folder: a lab spec outside labs/ is graded as given
     args = (str(lab.directory), hidden, isolation, figures_dir)
-    if not todo:
-        pass
-    elif backend == "dask":
-        from .distributed import run_on_dask
-
-        run_on_dask(todo, args, finish, scheduler=scheduler, workers=jobs)
-    elif backend != "local":
+    if backend not in ("local", "dask"):
         raise GradingError(f"--backend: expected 'local' or 'dask', got {backend!r}")
-    elif jobs <= 1:
+    if backend == "dask" and todo:
+        run_on_dask(grade_job, todo, args, finish, scheduler=scheduler, workers=jobs)
+    elif jobs <= 1 or not todo:
         for job in todo:
             finish(grade_job(args[0], job, *args[1:]))
     else:
@@ -215,6 +197,7 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
             futures = [pool.submit(grade_job, args[0], job, *args[1:]) for job in todo]
             for future in as_completed(futures):
                 finish(future.result())
+    bar.close()
     gradebook = write_gradebook(out, all_jobs)
     records = [json.loads(_record_path(out, job.name).read_text()) for job in all_jobs]
     report = write_class_report(out, records, previous, figure=figures) if records else None

@@ -22,6 +22,11 @@ from typing import Iterable, Mapping, Sequence
 from .protocol import one_line
 from .report import write_atomic, write_json
 
+__all__ = [
+    "ClassReport", "ClassSummary", "MistakeCount", "NAMES_SHOWN", "SLOWEST", "ScoreChange", "TestRate",
+    "class_report_text", "lms_gradebook", "score_changes", "summarise", "test_names", "write_class_report",
+]
+
 SLOWEST = 3  # submissions listed as the slowest to grade
 NAMES_SHOWN = 8  # students listed per mistake in the text (the JSON lists them all)
 

@@ -11,6 +11,9 @@ import argparse
 import time
 from pathlib import Path
 
+__all__ = ["EXIT_NOT_FULL_MARKS", "EXIT_PASSED", "GRADESCOPE_ROOT", "cmd_grade", "cmd_grade_batch", "gradescope_results_path",
+           "internal_error", "register"]
+
 EXIT_PASSED, EXIT_NOT_FULL_MARKS = 0, 1
 GRADESCOPE_ROOT = Path("/autograder")  # Gradescope's layout: source/, submission/, results/
 
@@ -59,7 +62,7 @@ def cmd_grade(args: argparse.Namespace) -> int:
     from .grade import GradingError
 
     if args.make_autograder:
-        from .autograder import make_autograder
+        from .autograder import can_self_check, make_autograder
 
         for flag, value in (("--json", args.json), ("--gradescope", args.gradescope), ("--out", args.out),
                             ("--no-figures", args.no_figures), ("--videos", args.videos), ("--verbose", args.verbose)):
@@ -69,6 +72,11 @@ def cmd_grade(args: argparse.Namespace) -> int:
             raise GradingError(f"grade --make-autograder LAB OUT.zip: expected the bundle's .zip path after the lab, "
                                f"got {args.submission!r}")
         print(f"Gradescope autograder bundle: {make_autograder(args.lab, args.submission, args.hidden)}")
+        from ..labs import load_lab
+
+        if not can_self_check(load_lab(args.lab)):
+            print("  not self-checked: this installed package has no reference solution to grade it with "
+                  "(build the bundle from the repository to have it checked)")
         return 0
     if args.submission is None:
         raise GradingError("grade: expected a submission (a .py file or a folder) after the lab")
@@ -121,7 +129,7 @@ def register(add) -> None:
     isolation_help = ("how to isolate the student's code: bwrap (bubblewrap namespaces), rlimits (resource limits, "
                       "seccomp and an audit hook) or auto (bwrap when it works) (default: %(default)s)")
     p = add("grade", cmd_grade, "grade a submission in isolation: report, JSON, Gradescope results")
-    p.add_argument("lab", type=kinds.LAB, help="lab number or folder name (1-4)")
+    p.add_argument("lab", type=kinds.LAB, help="lab number, folder name or path (`sandbox lab list`)")
     p.add_argument("submission", nargs="?", type=kinds.SUBMISSION,
                    help="a .py file or a folder (with --make-autograder: OUT.zip)")
     p.add_argument("--json", type=kinds.output_file(".json"), help="also write the machine-readable report here")
@@ -138,7 +146,7 @@ def register(add) -> None:
     p.add_argument("-v", "--verbose", action="store_true",
                    help="print the isolation in full (the --json report always has it)")
     p = add("grade-batch", cmd_grade_batch, "grade every submission in a folder into a gradebook (resumable)")
-    p.add_argument("lab", type=kinds.LAB, help="lab number or folder name (1-4)")
+    p.add_argument("lab", type=kinds.LAB, help="lab number, folder name or path (`sandbox lab list`)")
     p.add_argument("folder", type=kinds.INPUT_FOLDER, help="one .py file or sub-folder per submission")
     p.add_argument("--out", type=kinds.OUTPUT_FOLDER, default="renders/gradebook",
                    help="folder for gradebook.csv, reports/ and figures/ (default: %(default)s)")

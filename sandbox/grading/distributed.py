@@ -15,14 +15,15 @@ from __future__ import annotations
 
 from typing import Callable, Sequence
 
+from .grade import GradingError
+
+__all__ = ["CONNECT_TIMEOUT", "run_on_dask"]
 
 CONNECT_TIMEOUT = 5.0  # [s] to reach a scheduler given by address before saying it cannot be reached
 
 
 def _connect(client_class, scheduler: str):
     """A client of the scheduler at ``scheduler``; one line (GradingError) when it cannot be reached."""
-    from .grade import GradingError
-
     try:
         return client_class(scheduler, timeout=CONNECT_TIMEOUT)
     except (ValueError, TypeError) as exc:
@@ -34,19 +35,16 @@ def _connect(client_class, scheduler: str):
                            f"within {CONNECT_TIMEOUT:g} s ({reason})") from None
 
 
-def run_on_dask(jobs: Sequence, args: tuple, finish: Callable[[dict], None], scheduler: str | None = None,
-                workers: int = 2) -> None:
-    """Grade ``jobs`` on the Dask cluster at ``scheduler`` (e.g. tcp://10.0.0.5:8786), or on a local
-    cluster of ``workers`` processes bound to 127.0.0.1 when none is given."""
+def run_on_dask(grade_job: Callable[..., dict], jobs: Sequence, args: tuple, finish: Callable[[dict], None],
+                scheduler: str | None = None, workers: int = 2) -> None:
+    """Grade ``jobs`` (``grade_job(lab, job, *rest)`` each, with ``args = (lab, *rest)``) on the Dask
+    cluster at ``scheduler`` (e.g. tcp://10.0.0.5:8786), or on a local cluster of ``workers``
+    processes bound to 127.0.0.1 when none is given."""
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
-        from .grade import GradingError
-
         raise GradingError("--backend dask: the dask[distributed] package is not installed "
                            "(pip install 'sandbox[cluster]')") from None
-    from .batch import grade_job
-
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",

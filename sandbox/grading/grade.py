@@ -15,6 +15,8 @@ from ..labs import LABS_DIR, load_lab, with_hidden_tests
 from .checks import run_checks
 from .isolation import IsolatedSubmission, Limits, SandboxError
 
+__all__ = ["GradingError", "grade_submission", "submission_digest", "submission_name"]
+
 
 class GradingError(InputError):
     """A grading request that cannot be carried out (bad lab, missing submission); one line."""
@@ -25,6 +27,19 @@ class InstructorError(GradingError):
     reference), never the student's: one line, exit status 3."""
 
     exit_status = 3
+
+
+PACKAGE_DIR = Path(__file__).resolve().parents[1]  # the isolation hides the whole package by itself
+
+
+def _outermost(paths: list[Path], hidden_already: Path) -> list[Path]:
+    """The paths that lie neither inside another of them nor inside ``hidden_already``: bubblewrap
+    cannot hide a folder within one it hides already (a wheel install keeps the labs in the package)."""
+    kept: list[Path] = []
+    for path in sorted(dict.fromkeys(paths), key=lambda p: len(p.parts)):
+        if not path.is_relative_to(hidden_already) and not any(path.is_relative_to(k) for k in kept):
+            kept.append(path)
+    return kept
 
 
 def submission_name(path: Path) -> str:
@@ -58,7 +73,7 @@ def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None 
     # never readable by the submission: every lab's reference and spec (this lab's folder too,
     # should it live outside the repository) and the hidden courses
     forbidden = [LABS_DIR.resolve(), lab.directory.resolve()] + ([Path(hidden_dir).resolve()] if hidden_dir else [])
-    forbidden = list(dict.fromkeys(forbidden))
+    forbidden = _outermost(forbidden, hidden_already=PACKAGE_DIR)
     if hidden_dir is not None:
         lab = with_hidden_tests(lab, hidden_dir)
     name = submission_name(path)

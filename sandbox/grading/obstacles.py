@@ -24,6 +24,11 @@ from ..robots import Robot
 from ..trajectory import Trajectory
 from ..world import World
 
+__all__ = [
+    "MISTAKES", "OSCILLATION_RATE", "RETRACED_SHARE", "SCRAPE_SHARE", "bump_episodes", "describe", "diagnose",
+    "probe_ignores_bump", "probe_wrong_frame", "retraced_share", "scrape_share", "turn_reversals_per_second",
+]
+
 #: The classic mistakes of lab 5, by name: the hint a student gets when one is recognised.
 MISTAKES: dict[str, str] = {
     "ignores_bump": ("the robot drove on with the bump flag set: obs['bumped'] means the chassis touched something "
@@ -144,7 +149,7 @@ def probe_ignores_bump(submission, entry: str, robot: Robot, robot_data: dict) -
     commands = _commands(submission, entry, robot_data, goal, scenes)
     if commands is None:
         return False
-    forward = [forward_kinematics(l, r, robot.wheel_radius, robot.axle_length)[0] for l, r in commands[1:]]
+    forward = [forward_kinematics(left, right, robot.wheel_radius, robot.axle_length)[0] for left, right in commands[1:]]
     return all(v > 1e-6 for v in forward)
 
 

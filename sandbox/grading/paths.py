@@ -27,6 +27,11 @@ from ..gridsearch import GridPath, grid_optimum, line_of_sight, path_length, rea
 from ..occupancy import DEFAULT_RESOLUTION, OccupancyGrid, occupancy_grid
 from ..world import World
 
+__all__ = [
+    "DEFAULT_HINT", "MISTAKES", "MapCourse", "PathVerdict", "SEARCH_SHAPE", "SearchAnswer", "expansion_mistakes",
+    "heuristic_mistakes", "judge_raw", "judge_smoothed", "map_course", "read_cells", "read_search", "waypoints_of",
+]
+
 #: The classic mistakes of lab 6, by name: the hint a student gets when one is recognised.
 MISTAKES: dict[str, str] = {
     "four_connected": ("the path only moves up, down, left and right, so it zig-zags (about 1.3× too long on a "

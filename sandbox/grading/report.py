@@ -12,6 +12,9 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+__all__ = ["gradescope_failure", "gradescope_results", "text_report", "write_atomic", "write_json"]
+
+
 # Gradescope's test visibilities: hidden tests show once the grades are published.
 VISIBLE, HIDDEN = "visible", "after_published"
 

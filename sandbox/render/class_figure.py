@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING, Sequence
 
 from ._style import COLORS
 
+__all__ = ["BINS", "save_class_figure"]
+
 if TYPE_CHECKING:
     from ..grading.class_report import ClassSummary
 

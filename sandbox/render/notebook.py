@@ -26,9 +26,11 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
     from ..labs import Lab
-    from ..trajectory import Trajectory
     from ..world import World
     from .video import Html5Video
+
+
+__all__ = ["PngImage", "RunView", "course_world", "figure_png", "plan_image", "show"]
 
 
 class PngImage:

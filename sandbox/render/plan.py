@@ -18,6 +18,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..world import World
 
 
+__all__ = ["plan_figure", "save_plan_figure"]
+
+
 def plan_figure(world: "World", plan_result: Any, *, width: float = 6.0, dpi: int = 100) -> "Figure":
     """The plan over the world as a ``Figure`` with an Agg canvas attached (no pyplot).
 

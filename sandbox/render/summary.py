@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..world import WorldError, load_world
 from .analysis import box_vertices, current_waypoints, error_series, reference_poses, run_plan, run_robot
 from .frame import COLORS, draw_plan, draw_pose_marker, draw_world, left_normal
 
@@ -25,10 +26,11 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..world import World
 
 
+__all__ = ["save_summary_figure", "summary_figure", "summary_png_bytes", "world_for"]
+
+
 def world_for(trajectory: "Trajectory") -> "World | None":
     """The world of a run, from ``meta['world_source']`` (a path) or ``meta['world']`` (a name)."""
-    from ..world import WorldError, load_world
-
     meta = trajectory.meta or {}
     for key in ("world_source", "world"):
         value = meta.get(key)
@@ -113,7 +115,7 @@ def _map(ax: "Axes", world: "World | None", trajectory: "Trajectory") -> None:
     ax.tick_params(labelsize=7)
     handles, labels = ax.get_legend_handles_labels()
     keep = {"boxes (start dashed, end filled)", "driven", "wheel slip", "contact", "pose estimate", "planned path", "waypoints", "start", "goal", "end"}
-    pairs = [(_ring(h) if l in ("start", "goal", "end") else h, l) for h, l in zip(handles, labels) if l in keep]
+    pairs = [(_ring(h) if label in ("start", "goal", "end") else h, label) for h, label in zip(handles, labels) if label in keep]
     if pairs:
         ax.get_figure().legend(*zip(*pairs), loc="lower left", bbox_to_anchor=(0.05, 0.0), ncol=5, fontsize=7,
                                frameon=False)

@@ -16,20 +16,27 @@ import math
 import os
 import queue
 import subprocess
-import sys
 import tempfile
 import threading
-import time as _time
 from fractions import Fraction
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterator, TextIO
+from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
+
+from ..progress import Progress
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..trajectory import Trajectory
     from ..world import World
     from .frame import FrameRenderer
+
+__all__ = [
+    "FFmpegWriter", "Html5Video", "Progress", "TRANSPARENT", "VIDEO_SUFFIXES", "ffmpeg_command", "frame_count",
+    "frame_times", "gif_durations", "gif_palette", "iter_frames", "render_html5_video", "render_video",
+    "save_frames_png",
+]
+
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -65,50 +72,6 @@ def gif_durations(n: int, fps: float) -> list[int]:
     """Per-frame GIF delays [ms], multiples of 10 ms whose running sum tracks k/fps."""
     edges = [int(round(100.0 * k / fps)) * 10 for k in range(n + 1)]
     return [max(10, b - a) for a, b in zip(edges, edges[1:])]
-
-
-# --- progress ------------------------------------------------------------------------------------
-
-
-class Progress:
-    """A one-line progress bar on stderr: percentage, frames and frames per second.
-
-    On a terminal it redraws in place at most ten times a second; otherwise it prints a line
-    at every quarter. Wall-clock time is only displayed, never written to any output file.
-    """
-
-    def __init__(self, total: int, label: str, enabled: bool = True, stream: TextIO | None = None):
-        self.total, self.label, self.enabled = max(1, total), label, enabled
-        self.stream = stream or sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.start = self.last = _time.monotonic()
-        self.count = 0
-        self.quarter = 0
-
-    def update(self, count: int = 1) -> None:
-        self.count += count
-        if not self.enabled:
-            return
-        now = _time.monotonic()
-        if self.tty and (now - self.last >= 0.1 or self.count >= self.total):
-            self.last = now
-            self.stream.write("\r" + self._line(now))
-            self.stream.flush()
-        elif not self.tty and self.count * 4 // self.total > self.quarter:
-            self.quarter = self.count * 4 // self.total
-            self.stream.write(self._line(now) + "\n")
-            self.stream.flush()
-
-    def _line(self, now: float) -> str:
-        frac = min(1.0, self.count / self.total)
-        bar = "█" * int(round(24 * frac)) + "·" * (24 - int(round(24 * frac)))
-        rate = self.count / max(now - self.start, 1e-9)
-        return f"{self.label} {100 * frac:3.0f}% |{bar}| {self.count}/{self.total} frames, {rate:.0f} fps"
-
-    def close(self) -> None:
-        if self.enabled and self.tty:
-            self.stream.write("\r" + self._line(_time.monotonic()) + "\n")
-            self.stream.flush()
 
 
 # --- frames --------------------------------------------------------------------------------------

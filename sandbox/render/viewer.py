@@ -29,6 +29,11 @@ from ._samples import RunSamples
 from ._style import COLORS
 from .analysis import contact_points, error_series, run_plan, run_robot
 
+__all__ = [
+    "DATA_VERSION", "ViewerError", "open_in_browser", "run_world", "viewer_data", "viewer_html",
+    "write_lab_viewer", "write_viewer",
+]
+
 if TYPE_CHECKING:  # pragma: no cover
     from ..trajectory import Trajectory
     from ..world import World

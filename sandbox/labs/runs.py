@@ -1,0 +1,345 @@
+"""Running a lab's courses with a student's code: open-loop drives with the student's odometry
+riding along, three commands played back, closed-loop controllers and waypoint followers.
+
+Every run is seeded, so the same lab, course and file give the same trajectory, bit for bit.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from .. import contracts
+from ..contracts import short_repr
+from ..geometry import Pose
+from ..grading.protocol import created
+from ..kinematics import pose_errors
+from ..runner import RunResult, goal_reached, run_controller
+from ..sim import Simulation
+from ..world import World, WorldError, load_world
+from .spec import Course, CourseSet, Lab, LabError, load_lab
+from .student import StudentController, call_failure, check_pose, missing_message, robot_dict, submission_for
+
+__all__ = ["PLAYBACK_HZ", "LabRun", "TickInfo", "course_for_world", "planned_waypoints", "run_course", "run_lab",
+           "run_lab_course"]
+
+PLAYBACK_HZ = 200  # [Hz] three-command playback rate (durations are rounded to 5 ms)
+
+
+@dataclass(frozen=True)
+class TickInfo:
+    """What the step-through view shows after one control tick (angles [rad], speeds [rad/s])."""
+
+    tick: int
+    t: float  # [s] after the tick
+    pose: Pose  # the true pose
+    estimate: tuple[float, float, float] | None  # the student's estimate (lab 1), if any
+    target: Pose | None  # the goal or the current waypoint
+    rho: float
+    alpha: float
+    eta: float
+    requested: tuple[float, float]
+    applied: tuple[float, float]
+    saturated: tuple[bool, bool]  # the request was beyond the wheel's limit
+    bumped: bool
+    waypoint: int | None = None  # index of the waypoint driven to (lab 4)
+    waypoints: int = 0
+    note: str = ""
+    limit: float = math.inf  # [rad/s] the wheel speed limit (the step view marks what the motors held back)
+
+
+@dataclass(frozen=True)
+class LabRun:
+    """One run of a course with a student's code: the result, and what the checks need besides.
+
+    ``error`` is set when the student's code failed during the run (then ``result`` may be None).
+    ``estimates`` (open-loop runs) maps each odometry function to its N×3 estimates, one row per
+    trajectory row (NaN where it failed); ``function_errors`` says why one failed.
+    """
+
+    course: Course
+    course_set: CourseSet
+    result: RunResult | None
+    error: str | None = None
+    estimates: Mapping[str, np.ndarray] = field(default_factory=dict)
+    function_errors: Mapping[str, str] = field(default_factory=dict)
+    commands: tuple[tuple[float, float, float], ...] = ()  # three_commands: what the student returned
+    plan: Any = None  # waypoints: the PlanResult
+    waypoints: tuple[Pose, ...] = ()  # waypoints: as given to the student (θ NaN = None)
+
+    @property
+    def trajectory(self):
+        return None if self.result is None else self.result.trajectory
+
+
+def _tick_info(sim: Simulation, tick: int, command, target: Pose | None, bumped: bool, estimate=None,
+               waypoint=None, waypoints: int = 0, note: str = "") -> TickInfo:
+    pose = sim.true_pose
+    if target is not None and math.isfinite(target.x):
+        rho, alpha, eta = pose_errors(pose, target)
+        if math.isnan(target.theta):
+            eta = math.nan
+    else:
+        rho = alpha = eta = math.nan
+    limit = sim.robot.max_wheel_speed
+    left, right = float(command[0]), float(command[1])
+    applied = tuple(float(v) for v in sim.physics.wheel_speed)
+    return TickInfo(tick, sim.time, pose, None if estimate is None else tuple(estimate), target, rho, alpha, eta,
+                    (left, right), applied, (abs(left) > limit, abs(right) > limit), bool(bumped),
+                    waypoint, waypoints, note, limit)
+
+
+def _simulation(course: Course, course_set: CourseSet, **kw) -> Simulation:
+    return Simulation(course.world, encoder_noise=course_set.encoder_noise, give_pose=course_set.true_pose, **kw)
+
+
+def _open_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission, functions: Sequence[str], seed: int,
+                   on_tick, strict: bool) -> LabRun:
+    """Fixed wheel commands; each odometry function the student has rides along on the encoders."""
+    robot = course.robot
+    r, d, tpr = robot.wheel_radius, robot.axle_length, robot.encoder_ticks_per_rev
+    sim = _simulation(course, course_set)
+    obs = sim.reset(seed)
+    schedule = [(left, right) for left, right, duration in course.commands for _ in range(round(duration * sim.control_hz))]
+    phases = [f"command {i + 1}/{len(course.commands)}" for i, (_, _, duration) in enumerate(course.commands)
+              for _ in range(round(duration * sim.control_hz))]
+    limit = course_set.time_limit_for(course)
+    schedule = schedule[: round(limit * sim.control_hz)]
+    live = [f for f in functions if submission.has(f)]
+    errors: dict[str, str] = {f: missing_message(submission, f) for f in functions if f not in live}
+    if strict and functions and not live:  # `lab run` needs at least one odometry function to show
+        raise LabError(next(iter(errors.values())))
+    rows = {f: np.full((len(schedule) + 1, 3), np.nan) for f in functions}
+    estimate = {f: list(course.start) for f in live}
+    last_ticks = obs.encoders
+
+    def update(k: int, obs) -> None:
+        nonlocal last_ticks
+        dl, dr = obs.encoders[0] - last_ticks[0], obs.encoders[1] - last_ticks[1]
+        last_ticks = obs.encoders
+        for f in list(estimate):
+            if k > 0:
+                if lab.odometry[f] == "encoder_ticks":
+                    args = (estimate[f], dl, dr, tpr, r, d)
+                else:  # "wheel_speeds": the wheel speeds the encoders measured over the tick
+                    scale = 2.0 * math.pi / tpr / obs.dt
+                    args = (estimate[f], dl * scale, dr * scale, obs.dt, r, d)
+                result = submission.call(f, *args)
+                try:
+                    if not result.ok:
+                        raise call_failure(submission, f, result)
+                    estimate[f] = check_pose(result.value, f)
+                except LabError as exc:
+                    if strict:
+                        raise
+                    errors[f] = str(exc)
+                    del estimate[f]
+                    continue
+            rows[f][k] = estimate[f]
+
+    primary = next((f for f in lab.odometry if f in estimate), None)  # the first that works is shown
+    update(0, obs)
+    for k, command in enumerate(schedule):
+        # row k of the record: the state at t_k, the estimate from the encoders at t_k, the command
+        obs = sim.step(command, estimate=estimate.get(primary) if primary else None, phase=phases[k])
+        update(k + 1, obs)
+        if on_tick is not None:
+            on_tick(_tick_info(sim, k + 1, command, None, obs.bumped, estimate.get(primary),
+                               note=f"tick {k + 1}/{len(schedule)}"))
+    trajectory = sim.trajectory({"controller": "open loop", "lab": lab.number, "course": course.label,
+                                 "commands": [list(c) for c in course.commands]})
+    if primary and primary in estimate:
+        trajectory.estimate[-1] = estimate[primary]
+    drift = ""
+    if primary:
+        diff = rows[primary][:, :2] - trajectory.pose[:, :2]
+        final = float(np.hypot(*diff[-1])) if np.all(np.isfinite(diff[-1])) else math.nan
+        drift = f"; odometry ({primary}) drift at the end {final * 1000:.1f} mm"
+    message = (f"drove {len(course.commands)} open-loop commands for {sim.time:.2f} s{drift}; "
+               f"{trajectory.collision_count} collision(s)")
+    result = RunResult(trajectory, "stopped", False, sim.time, math.nan, math.nan, trajectory.collision_count, message)
+    return LabRun(course, course_set, result, None, MappingProxyType(rows), MappingProxyType(errors))
+
+
+def _validate_three(value: Any, name: str) -> tuple[tuple[float, float, float], ...]:
+    expected = "expected [[phi_l, phi_r, duration], ×3]: three commands of two wheel speeds (rad/s) and a duration (s)"
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__") or len(value) != 3:
+        raise LabError(f"{name} returned {short_repr(value)}: {expected}")
+    commands = []
+    for i, item in enumerate(value):
+        numbers = contracts.finite_numbers(item, 3)
+        if numbers is None:
+            raise LabError(f"{name} returned {short_repr(item)} as command {i + 1}: {expected}")
+        if numbers[2] < 0:
+            raise LabError(f"{name} returned a negative duration {numbers[2]:g} s in command {i + 1}: {expected}")
+        commands.append(numbers)
+    return tuple(commands)  # type: ignore[return-value]
+
+
+def _three_command_run(lab: Lab, course: Course, course_set: CourseSet, submission, seed: int, on_tick,
+                       strict: bool) -> LabRun:
+    """The student's three commands, played back at 200 Hz from standstill, with a pause between."""
+    name = course_set.entry
+    if not submission.has(name):
+        raise LabError(missing_message(submission, name))
+    result = submission.call(name, list(course.start), list(course.goal), robot_dict(course.robot))
+    if not result.ok:
+        raise call_failure(submission, name, result)
+    commands = _validate_three(result.value, name)
+    sim = _simulation(course, course_set, control_hz=PLAYBACK_HZ, ir=False)
+    sim.reset(seed)
+    limit = course_set.time_limit_for(course)
+    pause = round(course_set.stop_time * PLAYBACK_HZ)
+    schedule: list[tuple[tuple[float, float], str]] = []
+    for i, (left, right, duration) in enumerate(commands):
+        schedule += [((left, right), f"command {i + 1}/3")] * round(duration * PLAYBACK_HZ)
+        schedule += [((0.0, 0.0), f"pause after command {i + 1}")] * pause
+    ticks = round(limit * PLAYBACK_HZ)
+    outcome = "timeout" if len(schedule) > ticks else ""
+    goal = course.goal
+    for k, (command, note) in enumerate(schedule[:ticks]):
+        obs = sim.step(command, target=goal, phase=note)
+        if on_tick is not None:
+            on_tick(_tick_info(sim, k + 1, command, goal, obs.bumped, note=note))
+    trajectory = sim.trajectory({"controller": "three commands", "lab": lab.number, "course": course.label,
+                                 "commands": [list(c) for c in commands], "goal": list(goal)})
+    pos_tol, head_tol = course_set.tolerances_for(course)
+    rho, _, eta = pose_errors(trajectory.final_pose, goal)
+    reached = not outcome and goal_reached(trajectory.final_pose, goal, pos_tol, head_tol)
+    outcome = outcome or ("reached" if reached else "stopped")
+    trajectory.meta = replace(trajectory.meta, outcome=outcome)  # the figures and the viewer name it
+    texts = {"reached": "ended within the goal tolerance", "stopped": "ended outside the goal tolerance",
+             "timeout": f"the commands last longer than the {limit:g} s limit"}
+    message = (f"{texts[outcome]} after {sim.time:.2f} s; final error ρ = {rho * 1000:.1f} mm, η = {eta:+.3f} rad, "
+               f"{trajectory.collision_count} collision(s)")
+    run = RunResult(trajectory, outcome, reached, sim.time, rho, eta, trajectory.collision_count, message)
+    return LabRun(course, course_set, run, commands=commands)
+
+
+_plan_cache: dict[tuple, Any] = {}
+
+
+def planned_waypoints(course: Course, course_set: CourseSet):
+    """The OMPL plan for a course (seeded, so deterministic; cached per process)."""
+    key = (course.world, course_set.planner, course_set.planner_seed)
+    if key not in _plan_cache:
+        from ..planning import plan
+
+        result = plan(course.world, planner=course_set.planner, seed=course_set.planner_seed)
+        if not result.solved:
+            raise LabError(f"course {course.label!r}: the planner found no path ({result.message})")
+        _plan_cache[key] = result
+    return _plan_cache[key]
+
+
+def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission, seed: int, on_tick,
+                     strict: bool) -> LabRun:
+    """The student's controller object (lab 3) or waypoint state machine (lab 4), closed loop."""
+    name = course_set.entry
+    if not submission.has(name):
+        raise LabError(missing_message(submission, name))
+    robot = course.robot
+    plan, waypoints = None, ()
+    if course_set.kind == "waypoints":
+        if course.world.waypoints:  # fixed in the world file
+            waypoints = tuple(course.world.waypoints) + (course.goal,)
+        else:
+            plan = planned_waypoints(course, course_set)
+            waypoints = tuple(Pose(w.x, w.y, math.nan) for w in plan.waypoints[:-1]) + (course.goal,)
+        args = (robot_dict(robot), [[w.x, w.y, None if math.isnan(w.theta) else w.theta] for w in waypoints])
+    else:
+        args = (robot_dict(robot), list(course.goal))
+    made = created(submission.create(name, *args))
+    if not made.ok:
+        raise call_failure(submission, f"{name}({'robot, waypoints' if waypoints else 'robot, goal'})", made)
+    sim = _simulation(course, course_set)
+    controller = StudentController(submission, made.value, name, course.goal,
+                                   start=None if course_set.true_pose else course.start,
+                                   waypoints=waypoints, true_pose=lambda: sim.true_pose)
+    tick = itertools.count(1)
+
+    def tick_hook(obs, command, ctrl) -> None:
+        on_tick(_tick_info(sim, next(tick), command, ctrl.target, obs.bumped,
+                           waypoint=ctrl.waypoint if waypoints else None, waypoints=len(waypoints)))
+
+    pos_tol, head_tol = course_set.tolerances_for(course)
+    meta = {"lab": lab.number, "course": course.label, "true_pose": course_set.true_pose}
+    if waypoints:
+        meta["waypoints"] = [[w.x, w.y, w.theta] for w in waypoints]
+        if plan is not None:
+            meta["planned_length"] = plan.length
+            meta["plan_path"] = plan.path.tolist()  # drawn by the renderer
+    result = run_controller(course.world, controller, seed=seed, time_limit=course_set.time_limit_for(course),
+                            position_tolerance=pos_tol, heading_tolerance=head_tol, sim=sim,
+                            on_tick=tick_hook if on_tick is not None else None, meta=meta)
+    return LabRun(course, course_set, result, plan=plan, waypoints=waypoints)
+
+
+def run_course(lab: Lab | int | str, courses: str | CourseSet | None = None, index: int | Course = 0,
+               submission=None, seed: int | None = None, on_tick: Callable[[TickInfo], None] | None = None,
+               strict: bool = True, functions: Sequence[str] | None = None) -> LabRun:
+    """Run one course of a course set with a submission (default: the lab's reference solution).
+
+    ``strict`` True raises LabError when the student's code fails; False records it in
+    :attr:`LabRun.error` (what the checks do). ``on_tick`` receives a :class:`TickInfo` per tick.
+    """
+    lab = load_lab(lab)
+    course_set = courses if isinstance(courses, CourseSet) else lab.course_set(courses or lab.run_courses)
+    course = index if isinstance(index, Course) else course_set.runs[index]
+    submission = submission_for(lab, submission, capture_output=False, strict=True)
+    seed = course_set.seed if seed is None else seed
+    try:
+        if course_set.kind == "open_loop":
+            odometry = tuple(lab.odometry) if functions is None else functions
+            return _open_loop_run(lab, course, course_set, submission, odometry, seed, on_tick, strict)
+        if course_set.kind == "three_commands":
+            return _three_command_run(lab, course, course_set, submission, seed, on_tick, strict)
+        return _closed_loop_run(lab, course, course_set, submission, seed, on_tick, strict)
+    except LabError as exc:
+        if strict:
+            raise
+        return LabRun(course, course_set, None, str(exc))
+
+
+def course_for_world(lab: Lab, world: str | Path | World, courses: str | None = None) -> tuple[CourseSet, Course]:
+    """The lab's run settings on another world (its own start and goal; the lab's first
+    open-loop commands for lab 1)."""
+    course_set = lab.course_set(courses or lab.run_courses)
+    if not isinstance(world, World):
+        try:
+            world = load_world(world)
+        except WorldError as exc:
+            raise LabError(str(exc)) from None
+    template = course_set.runs[lab.run_index]
+    robot = template.robot.name if world.robot_name == template.world.robot_name else world.robot_name
+    try:
+        world = world.with_robot(robot)
+    except WorldError as exc:
+        raise LabError(str(exc)) from None
+    return course_set, Course(world.name, world, template.commands)
+
+
+def run_lab(lab: Lab | int | str, solution=None, world: str | Path | World | None = None, seed: int = 0,
+            on_tick: Callable[[TickInfo], None] | None = None) -> RunResult:
+    """Run a solution (default: the lab's reference ``solution.py``) on the lab's default course,
+    or on ``world`` from its start to its goal, and return the :class:`~sandbox.runner.RunResult`
+    (``.trajectory`` holds every tick). Raises LabError when the solution cannot run."""
+    return run_lab_course(lab, solution, world, seed, on_tick).result
+
+
+def run_lab_course(lab: Lab | int | str, solution=None, world: str | Path | World | None = None, seed: int = 0,
+                   on_tick: Callable[[TickInfo], None] | None = None) -> LabRun:
+    """:func:`run_lab`, returning the :class:`LabRun` (with the plan, waypoints and estimates)."""
+    lab = load_lab(lab)
+    if world is None:
+        course_set = lab.course_set(lab.run_courses)
+        course = course_set.runs[lab.run_index]
+    else:
+        course_set, course = course_for_world(lab, world)
+    return run_course(lab, course_set, course, solution, seed=seed, on_tick=on_tick, strict=True)
