@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from sandbox.cli import main
 from sandbox.planning import plan
@@ -37,3 +38,13 @@ def test_the_doorway_needs_a_turn_through_the_door():
     # and it crosses the wall at x = 0.8 in the door
     crossing = np.interp(0.8, result.path[:, 0], result.path[:, 1])
     assert 0.84 < crossing < 0.96
+
+
+def test_plan_through_boxes_is_a_boolean_setting():
+    from sandbox.world import WorldError, parse_world
+
+    text = 'bounds = [0, 0, 1, 1]\nstart = { x = 0.2, y = 0.2, heading_deg = 0 }\ngoal = { x = 0.8, y = 0.8, heading_deg = 0 }\n'
+    assert parse_world(text + "[settings]\nplan_through_boxes = true\n").settings.plan_through_boxes
+    assert not parse_world(text).settings.plan_through_boxes
+    with pytest.raises(WorldError, match="settings.plan_through_boxes"):
+        parse_world(text + '[settings]\nplan_through_boxes = "yes"\n')

@@ -113,3 +113,10 @@ def test_lab_run_view_shows_the_students_functions(tmp_path, capsys):
     assert len(data["commands"]) == 8 and data["aims"] is False
     assert main(["lab", "run", "1", "--view", str(tmp_path / "lab1.png")]) == 2
     assert "expected a .html file" in capsys.readouterr().err
+
+
+def test_the_same_run_gives_the_same_page(goal_run, tmp_path):
+    world, trajectory = goal_run
+    first = write_viewer(trajectory, tmp_path / "a.html", world=world).read_bytes()
+    assert write_viewer(Trajectory.load(trajectory.save(tmp_path / "r.npz")), tmp_path / "b.html",
+                        world=world).read_bytes() == first
