@@ -60,6 +60,15 @@ def positionals(parser: argparse.ArgumentParser) -> list[argparse.Action]:
     return [a for a in parser._actions if not a.option_strings and takes_value(a)]
 
 
+def required_options(parser: argparse.ArgumentParser, but: str) -> list[argparse.Action]:
+    return [a for a in parser._actions if a.required and a.option_strings and name_of(a) != but]
+
+
+def exclusive_extras(parser: argparse.ArgumentParser) -> set[int]:
+    """Options that may not be given with an earlier one of their mutually exclusive group."""
+    return {id(a) for group in parser._mutually_exclusive_groups for a in group._group_actions[1:]}
+
+
 def example(action: argparse.Action, folder: Path) -> str:
     if isinstance(action.type, Kind):
         return action.type.example(folder)
@@ -99,6 +108,8 @@ def test_a_bad_value_is_one_line_and_exit_2(words, option, bad, tmp_path, monkey
     argv = list(words)
     for action in positionals(parser):
         argv.append(bad if action.dest == option else example(action, tmp_path))
+    for action in required_options(parser, but=option):
+        argv += [action.option_strings[-1], example(action, tmp_path)]
     if option.startswith("-"):
         argv += [option, bad]
     status, err = parse(argv, capsys)
@@ -115,7 +126,7 @@ def test_every_example_value_is_accepted(words, tmp_path, monkeypatch, capsys):
     parser = find(words)
     argv = list(words) + [example(a, tmp_path) for a in positionals(parser)]
     for action in parser._actions:
-        if takes_value(action) and action.option_strings:
+        if takes_value(action) and action.option_strings and id(action) not in exclusive_extras(parser):
             argv += [action.option_strings[-1], example(action, tmp_path)]
     assert parse(argv, capsys) == (0, "")
 
