@@ -118,12 +118,6 @@ STEP_LEGEND = ("time [s] · true pose (x [m], y [m], θ) · ρ [mm], α, η [rad
                "[rad/s] requested and applied; * beyond the speed limit, ~ held back by the acceleration limit")
 
 
-def held_back(info) -> tuple[bool, bool]:
-    """Which wheels the acceleration limit kept from the (speed-limited) request during the tick."""
-    limit = info.limit
-    return tuple(abs(a - min(max(r, -limit), limit)) > 1e-6 for r, a in zip(info.requested, info.applied))
-
-
 def format_tick(info) -> str:
     """One line of the step-through view: ``*`` marks a request beyond the wheel's speed limit,
     ``~`` a wheel the acceleration limit held back (see :data:`STEP_LEGEND`)."""
@@ -136,14 +130,13 @@ def format_tick(info) -> str:
     if math.isfinite(info.rho):
         eta = "   —  " if not math.isfinite(info.eta) else f"{info.eta:+6.3f}"
         parts.append(f"ρ {info.rho * 1000:7.1f} mm  α {info.alpha:+6.3f}  η {eta}")
-    held = held_back(info)
     parts.append(f"requested {_speeds(info.requested, info.saturated)}")
-    parts.append(f"applied {_speeds(info.applied, held, '~')}")
+    parts.append(f"applied {_speeds(info.applied, info.accel_limited, '~')}")
     if info.waypoint is not None:
         parts.append(f"waypoint {info.waypoint + 1}/{info.waypoints}")
     if any(info.saturated):
         parts.append("SATURATED")
-    if any(held):
+    if any(info.accel_limited):
         parts.append("ACCELERATION LIMIT")
     if info.bumped:
         parts.append("BUMPED")

@@ -29,26 +29,39 @@ def run(argv, capsys) -> tuple[int, str, str]:
 # --- lab run --step ------------------------------------------------------------------------------
 
 
-def tick(requested, applied, limit=6.28):
+def tick(requested, applied, accel_limited, limit=6.28):
     from sandbox.labs import TickInfo
 
     saturated = tuple(abs(v) > limit for v in requested)
     return TickInfo(tick=1, t=0.05, pose=Pose(1.0, 0.5, 0.05), estimate=None, target=Pose(1.0, 1.5, math.pi),
                     rho=1.0, alpha=1.5, eta=3.0, requested=requested, applied=applied, saturated=saturated,
-                    bumped=False, limit=limit)
+                    bumped=False, accel_limited=accel_limited)
 
 
 def test_step_marks_the_speed_limit_and_the_acceleration_limit():
     from sandbox.cli_lab import format_tick
 
-    free = format_tick(tick((-2.0, 2.0), (-2.0, 2.0)))
+    free = format_tick(tick((-2.0, 2.0), (-2.0, 2.0), (False, False)))
     assert "*" not in free and "~" not in free and "ACCELERATION LIMIT" not in free
-    held = format_tick(tick((-5.98, 5.98), (-3.0, 3.0)))  # below the speed limit, the motors still speeding up
+    held = format_tick(tick((-5.98, 5.98), (-3.0, 3.0), (True, True)))  # below the speed limit, still speeding up
     assert "*" not in held and held.count("~") == 2 and "ACCELERATION LIMIT" in held
-    clipped = format_tick(tick((-9.0, 2.0), (-6.28, 2.0)))  # beyond the speed limit, reached it
+    clipped = format_tick(tick((-9.0, 2.0), (-6.28, 2.0), (False, False)))  # beyond the speed limit, reached it
     assert clipped.count("*") == 1 and "~" not in clipped and "SATURATED" in clipped
-    both = format_tick(tick((-9.0, 2.0), (-3.0, 2.0)))  # beyond the speed limit, still speeding up
+    both = format_tick(tick((-9.0, 2.0), (-3.0, 2.0), (True, False)))  # beyond the speed limit, still speeding up
     assert both.count("*") == 1 and both.count("~") == 1
+
+
+def test_the_step_view_marks_the_ticks_the_record_marks():
+    """The step view's flags are the trajectory's: speed limit (saturated) and acceleration limit."""
+    from sandbox import labs
+
+    infos = []
+    run = labs.run_lab_course(3, on_tick=infos.append)
+    trajectory = run.result.trajectory
+    rows = trajectory.accel_limited[:len(infos)]  # row k: the state the k-th command was issued in, and its flags
+    assert [info.accel_limited for info in infos] == [tuple(map(bool, row)) for row in rows]
+    assert any(any(info.accel_limited) for info in infos) and not all(any(info.accel_limited) for info in infos)
+    assert [info.saturated for info in infos] == [tuple(map(bool, r)) for r in trajectory.saturated[:len(infos)]]
 
 
 def test_step_prints_a_legend_of_its_columns_first(capsys, monkeypatch):

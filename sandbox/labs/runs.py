@@ -51,7 +51,7 @@ class TickInfo:
     waypoint: int | None = None  # index of the waypoint driven to (lab 4)
     waypoints: int = 0
     note: str = ""
-    limit: float = math.inf  # [rad/s] the wheel speed limit (the step view marks what the motors held back)
+    accel_limited: tuple[bool, bool] = (False, False)  # the acceleration limit kept the wheel from its request
 
 
 @dataclass(frozen=True)
@@ -90,9 +90,10 @@ def _tick_info(sim: Simulation, tick: int, command, target: Pose | None, bumped:
     limit = sim.robot.max_wheel_speed
     left, right = float(command[0]), float(command[1])
     applied = tuple(float(v) for v in sim.physics.wheel_speed)
+    held = tuple(abs(a - goal) > 1e-9 for a, goal in zip(applied, sim.physics.target_speed))  # as the record has it
     return TickInfo(tick, sim.time, pose, None if estimate is None else tuple(estimate), target, rho, alpha, eta,
                     (left, right), applied, (abs(left) > limit, abs(right) > limit), bool(bumped),
-                    waypoint, waypoints, note, limit)
+                    waypoint, waypoints, note, held)
 
 
 def _simulation(course: Course, course_set: CourseSet, **kw) -> Simulation:
