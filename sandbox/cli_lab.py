@@ -63,6 +63,14 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
     p.add_argument("--hidden-dir", metavar="DIR", type=kinds.INPUT_FOLDER, help="extra hidden tests: DIR/<lab folder>.toml (implies --hidden)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(lab_func=_cmd_check)
+
+    p = actions.add_parser("validate", help="instructors: check that the reference passes every course",
+                           description="Load every course of a lab (and of --hidden), plan it and run the lab's "
+                                       "reference on it with every test; report each course the reference cannot "
+                                       "pass. Exit status 0 when it passes them all, 3 otherwise.")
+    p.add_argument("lab", help="lab number (1–4), folder name or path")
+    p.add_argument("--hidden", metavar="DIR", help="hidden courses to validate with the lab's own")
+    p.set_defaults(lab_func=_cmd_validate)
     return parser
 
 
@@ -284,3 +292,16 @@ def _cmd_check(args: argparse.Namespace) -> int:
     else:
         print(report.summary())
     return 0 if report.passed else EXIT_FAILED_CHECKS
+
+
+# --- validate ---------------------------------------------------------------------------------
+
+EXIT_INSTRUCTORS_FAULT = 3
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from .grading.validate import validate_lab, validation_text
+
+    result = validate_lab(args.lab, args.hidden)
+    print(validation_text(result))
+    return 0 if result.ok else EXIT_INSTRUCTORS_FAULT

@@ -1,0 +1,85 @@
+"""``sandbox lab validate``: is a lab's spec (and its hidden courses) fair to the students?
+
+Loads every course, plans it, and runs the lab's own reference solution on it with every test,
+hidden ones included. A course the reference cannot pass — unsolvable, too tight for the robot,
+a time limit too short — is the instructor's error, never a student's: each is reported, once,
+with the tests it fails and why.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..labs import load_lab, with_hidden_tests
+from .checks import InProcessSubmission, run_checks
+
+
+@dataclass(frozen=True)
+class CourseProblem:
+    """A course (or a function test) the lab's reference does not pass."""
+
+    where: str  # "course set 'maze', run 1 (maze, e-puck)" or "test 'pose_errors'"
+    tests: tuple[str, ...]  # the tests it fails
+    reason: str  # one line
+
+    def __str__(self) -> str:
+        return f"{self.where}: {self.reason} (fails {', '.join(self.tests)})"
+
+
+@dataclass(frozen=True)
+class Validation:
+    lab: object  # sandbox.labs.Lab, hidden tests included
+    courses: int  # runs checked
+    tests: int
+    problems: tuple[CourseProblem, ...]
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def _course_name(run) -> str:
+    course = run.course
+    return (f"course set {run.course_set.name!r}, run {run.course_set.runs.index(course) + 1} "
+            f"({course.label}: {course.world.name}, {course.robot.name})")
+
+
+def _reason(run) -> str:
+    if run.error is not None:
+        return " ".join(run.error.split())
+    return " ".join(run.result.message.split())
+
+
+def validate_lab(lab, hidden_dir: str | Path | None = None) -> Validation:
+    """Run the reference on every course and test of ``lab`` (with ``hidden_dir``'s too)."""
+    lab = load_lab(lab)
+    if hidden_dir is not None:
+        lab = with_hidden_tests(lab, hidden_dir)
+    reference = InProcessSubmission(lab.solution_path, capture_output=True)
+    report = run_checks(lab, reference, include_hidden=True)
+    found: dict[str, tuple[list[str], str]] = {}
+    runs = set()
+    for test in report.tests:
+        for run in test.runs:
+            runs.add((run.course_set.name, run.course.label))
+        if test.passed:
+            continue
+        failed = [run for run, ok in zip(test.runs, test.run_passed) if not ok]
+        if not test.runs:  # a function test, or a file that does not load
+            found.setdefault(f"test {test.name!r}", ([], (test.feedback or "").splitlines()[-1]))[0].append(test.name)
+        for run in failed:
+            found.setdefault(_course_name(run), ([], _reason(run)))[0].append(test.name)
+    problems = tuple(CourseProblem(where, tuple(tests), reason) for where, (tests, reason) in found.items())
+    return Validation(lab, len(runs), len(report.tests), problems)
+
+
+def validation_text(result: Validation) -> str:
+    lab = result.lab
+    if result.ok:
+        return (f"lab {lab.number}: the reference passes every test ({result.tests}) on every course "
+                f"({result.courses} runs): the spec is fair")
+    lines = [f"lab {lab.number}: the reference cannot pass {len(result.problems)} course(s) — the spec's fault, "
+             f"not a student's:"]
+    lines += [f"  {problem}" for problem in result.problems]
+    return "\n".join(lines)
