@@ -167,6 +167,10 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
     todo = [job for job in all_jobs if not already_graded(out, job)]
     previous = previous_scores(out, todo)
     spec_digest = lab_digest(lab, hidden_dir)
+    if todo:  # a spec whose own reference fails a course is refused before any student is graded
+        from .validate import ensure_fair_once
+
+        ensure_fair_once(lab, hidden_dir, spec_digest, out / "spec-validated.txt")
     skipped = len(all_jobs) - len(todo)
     hidden = str(hidden_dir) if hidden_dir else None
     figures_dir = str(out / "figures") if figures else None

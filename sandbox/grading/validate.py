@@ -83,3 +83,30 @@ def validation_text(result: Validation) -> str:
              f"not a student's:"]
     lines += [f"  {problem}" for problem in result.problems]
     return "\n".join(lines)
+
+
+def refuse_unfair(result: Validation) -> None:
+    """Raise :class:`~.grade.InstructorError` (one line naming the first course) when the
+    reference cannot pass the lab's courses: grading would charge the spec's fault to students."""
+    from .grade import InstructorError
+
+    if result.ok:
+        return
+    first = result.problems[0]
+    more = f" (and {len(result.problems) - 1} more)" if len(result.problems) > 1 else ""
+    raise InstructorError(f"lab {result.lab.number}: {first}{more}: the lab's own reference cannot pass it, so "
+                          f"no student could (`sandbox lab validate` lists every such course)")
+
+
+def ensure_fair_once(lab, hidden_dir, digest: str, stamp: Path) -> None:
+    """:func:`refuse_unfair` for a batch, once per spec: ``stamp`` remembers the digest of a
+    spec (and hidden courses) the reference passed, so a resumed batch does not check again."""
+    from .report import write_atomic
+
+    try:
+        if stamp.read_text(encoding="utf-8").strip() == digest:
+            return
+    except OSError:
+        pass
+    refuse_unfair(validate_lab(lab, hidden_dir))
+    write_atomic(stamp, digest + "\n")
