@@ -45,6 +45,8 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
     p.add_argument("--solution", metavar="FILE", type=kinds.input_file(".py"), help="your solution file (default: the lab's reference)")
     p.add_argument("--world", metavar="W", type=kinds.WORLD, help="a built-in world or a .toml file, from its start to its goal")
     p.add_argument("--seed", type=kinds.SEED, default=0, help="simulation seed (encoder noise)")
+    p.add_argument("--robot", type=kinds.ROBOT, metavar="NAME",
+                   help="run with this robot, the course fitted to it (scaled up, more time)")
     p.add_argument("--step", nargs="?", const="auto", choices=("auto", "tick", "waypoint"), default=None,
                    help="pause after every control tick (lab 4: every waypoint) until Enter; "
                         "a number skips that many, c runs to the end, q quits; end of input runs to the end")
@@ -60,7 +62,10 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
     p.add_argument("lab", type=kinds.LAB, help="lab number, folder name or path (`sandbox lab list`)")
     p.add_argument("--solution", metavar="FILE", type=kinds.input_file(".py"), help="your solution file (default: the lab's reference)")
     p.add_argument("--hidden", action="store_true", help="include the hidden tests (instructors)")
-    p.add_argument("--hidden-dir", metavar="DIR", type=kinds.INPUT_FOLDER, help="extra hidden tests: DIR/<lab folder>.toml (implies --hidden)")
+    p.add_argument("--hidden-dir", metavar="DIR", type=kinds.INPUT_FOLDER,
+                   help="a folder of hidden world files and lab specs, as `grade --hidden` (implies --hidden)")
+    p.add_argument("--robot", type=kinds.ROBOT, metavar="NAME",
+                   help="run every course with this robot, the course fitted to it (scaled up, more time)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(lab_func=_cmd_check)
 
@@ -68,8 +73,10 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
                            description="Load every course of a lab (and of --hidden), plan it and run the lab's "
                                        "reference on it with every test; report each course the reference cannot "
                                        "pass. Exit status 0 when it passes them all, 3 otherwise.")
-    p.add_argument("lab", help="lab number (1–4), folder name or path")
-    p.add_argument("--hidden", metavar="DIR", help="hidden courses to validate with the lab's own")
+    p.add_argument("lab", type=kinds.LAB, help="lab number, folder name or path (`sandbox lab list`)")
+    p.add_argument("--hidden", metavar="DIR", type=kinds.INPUT_FOLDER,
+                   help="a folder of hidden world files and lab specs to validate with the lab's own courses")
+    p.add_argument("--robot", type=kinds.ROBOT, metavar="NAME", help="validate every course fitted to this robot")
     p.set_defaults(lab_func=_cmd_validate)
     return parser
 
@@ -254,7 +261,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         on_tick = Stepper(unit)
         print(STEP_LEGEND)
     try:
-        run = run_lab_course(lab, solution, world=args.world, seed=args.seed, on_tick=on_tick)
+        run = run_lab_course(lab, solution, world=args.world, seed=args.seed, on_tick=on_tick, robot=args.robot)
     except StopRun:
         print("stopped.")
         return 0
@@ -280,13 +287,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from .grading.checks import run_checks
-    from .labs import load_lab, submission_for
+    from .labs import fit_lab, load_lab, submission_for
 
     lab = load_lab(args.lab)
     # a file that does not load is graded 0, the reason in the report; no --solution: the reference
     submission = submission_for(lab, args.solution)
     hidden = args.hidden or args.hidden_dir is not None
-    report = run_checks(lab, submission, include_hidden=hidden, hidden_dir=args.hidden_dir)
+    report = run_checks(lab, submission, include_hidden=hidden, hidden_dir=args.hidden_dir, robot=args.robot)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2, ensure_ascii=False))
     else:
@@ -302,6 +309,6 @@ EXIT_INSTRUCTORS_FAULT = 3
 def _cmd_validate(args: argparse.Namespace) -> int:
     from .grading.validate import validate_lab, validation_text
 
-    result = validate_lab(args.lab, args.hidden)
+    result = validate_lab(args.lab, args.hidden, robot=args.robot)
     print(validation_text(result))
     return 0 if result.ok else EXIT_INSTRUCTORS_FAULT

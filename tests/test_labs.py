@@ -154,7 +154,7 @@ def test_hidden_dir_adds_hidden_tests(tmp_path):
         '[courses.extra]\nkind = "controller"\nruns = [{ world = "empty", start = [0.5, 0.5, 0.0], '
         'goal = [0.9, 0.6, 0.5] }]\n\n[[tests]]\nname = "extra_pose"\ncheck = "reach"\ncourses = "extra"\n'
         'points = 5\n', encoding="utf-8")
-    lab = labs.with_hidden_tests(load_lab(3), tmp_path)
+    lab = labs.with_hidden(load_lab(3), tmp_path)
     assert lab.test("extra_pose").hidden and lab.points == 105 and "extra" in lab.course_sets
     public = run_checks(3, load_lab(3).solution_path, hidden_dir=tmp_path)
     assert "extra_pose" in {s.name for s in public.skipped_hidden}
@@ -215,7 +215,7 @@ def test_checks_are_deterministic():
 def test_syntax_error_names_file_and_line():
     with pytest.raises(LabError) as info:
         load_solution(MISTAKES / "syntax_error.py")
-    assert str(info.value) == "syntax_error.py, line 5: SyntaxError: expected ':'"
+    assert str(info.value) == "syntax_error.py could not be compiled: SyntaxError: expected ':' (syntax_error.py, line 5)"
     report = run_checks(1, MISTAKES / "syntax_error.py")
     assert report.load_error == str(info.value) and report.score == 0
     assert all(t.feedback == report.load_error for t in report.tests)
@@ -226,7 +226,7 @@ def test_error_at_import_names_the_line(tmp_path):
     path.write_text("import math\n\nSPEED = math.sqrt(-1)\n", encoding="utf-8")
     with pytest.raises(LabError) as info:
         load_solution(path)
-    assert str(info.value) == "solution.py raised ValueError: math domain error while loading (solution.py, line 3)"
+    assert str(info.value) == "importing solution.py raised ValueError: math domain error (solution.py, line 3)"
 
 
 def test_raising_function_names_function_exception_and_line():
@@ -414,7 +414,7 @@ def test_cli_bad_input_exits_2_with_one_line():
         assert "Traceback" not in done.stderr
     # a file that does not load is graded (0 points, the reason in the report): exit 1, as `grade`
     broken = _sandbox("check", "1", "--solution", "tests/mistakes/syntax_error.py")
-    assert broken.returncode == 1 and "syntax_error.py, line 5: SyntaxError" in broken.stdout, broken.stderr
+    assert broken.returncode == 1 and "SyntaxError: expected ':' (syntax_error.py, line 5)" in broken.stdout, broken.stderr
 
 
 def test_cli_list_show_and_step():

@@ -16,7 +16,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..labs import InProcessSubmission, Lab, LabError, LabRun, load_lab, run_course, submission_for, with_hidden_tests
+from ..labs import (InProcessSubmission, Lab, LabError, LabRun, fit_lab, load_lab, run_course, submission_for,
+                    with_hidden)
 from .closed_loop import closed_loop_test
 from .function_checks import FUNCTION_CHECKS, function_test
 from .protocol import filename_of, load_error_of
@@ -35,7 +36,7 @@ def check_supported(lab: Lab) -> None:
 
 
 def run_checks(lab: Lab | int | str, submission, include_hidden: bool = False,
-               hidden_dir: str | Path | None = None) -> LabReport:
+               hidden_dir: str | Path | None = None, robot: str | None = None) -> LabReport:
     """Run a lab's tests on a submission (a Submission, or a path imported in-process).
 
     Hidden tests (``hidden = true`` in lab.toml, and every test of ``hidden_dir/<lab>.toml``)
@@ -44,7 +45,8 @@ def run_checks(lab: Lab | int | str, submission, include_hidden: bool = False,
     """
     lab = load_lab(lab)
     if hidden_dir is not None:
-        lab = with_hidden_tests(lab, hidden_dir)
+        lab = with_hidden(lab, hidden_dir)
+    lab = fit_lab(lab, robot)  # --robot: every course fitted to it, the hidden ones too
     check_supported(lab)
     if isinstance(submission, (str, Path)):
         submission = InProcessSubmission(submission)

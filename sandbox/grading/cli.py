@@ -90,7 +90,7 @@ def cmd_grade(args: argparse.Namespace) -> int:
     gradescope_out = gradescope_results_path(args.out) if args.gradescope else None
     try:
         record = grade_submission(args.lab, args.submission, hidden_dir=args.hidden, isolation=args.isolation,
-                                  figures_dir=figures, videos=args.videos)
+                                  figures_dir=figures, videos=args.videos, robot=args.robot)
     except Exception as exc:
         if gradescope_out is not None:  # Gradescope shows the reason instead of "the autograder failed"
             write_json(gradescope_out, _gradescope_failure(exc, time.perf_counter() - started))
@@ -136,7 +136,10 @@ def register(add) -> None:
     p.add_argument("--gradescope", action="store_true", help="write Gradescope's results.json")
     p.add_argument("--out", type=kinds.output_file(".json"),
                    help="where --gradescope writes (needed outside Gradescope's /autograder layout)")
-    p.add_argument("--hidden", type=kinds.INPUT_FOLDER, help="a folder of hidden courses (not in the repository)")
+    p.add_argument("--hidden", type=kinds.INPUT_FOLDER,
+                   help="a folder of hidden world files and lab specs (not in the repository; labs/README.md)")
+    p.add_argument("--robot", type=kinds.ROBOT, metavar="NAME",
+                   help="grade every course with this robot, the course fitted to it (scaled up, more time)")
     p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "rlimits"), help=isolation_help)
     p.add_argument("--figures", type=kinds.OUTPUT_FOLDER, default="renders/grading",
                    help="folder for figures of failed runs (default: %(default)s/SUBMISSION)")
@@ -152,7 +155,8 @@ def register(add) -> None:
                    help="folder for gradebook.csv, reports/ and figures/ (default: %(default)s)")
     p.add_argument("--jobs", type=kinds.whole(1, 256), default=2,
                    help="submissions graded at the same time (default: %(default)s)")
-    p.add_argument("--hidden", type=kinds.INPUT_FOLDER, help="a folder of hidden courses (not in the repository)")
+    p.add_argument("--hidden", type=kinds.INPUT_FOLDER,
+                   help="a folder of hidden world files and lab specs (not in the repository; labs/README.md)")
     p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "rlimits"), help=isolation_help)
     p.add_argument("--no-figures", action="store_true", help="draw no figures of failed runs")
     p.add_argument("--backend", default="local", choices=("local", "dask"),

@@ -11,7 +11,7 @@ import hashlib
 from pathlib import Path
 
 from ..errors import InputError
-from ..labs import LABS_DIR, load_lab, with_hidden_tests
+from ..labs import LABS_DIR, load_lab, with_hidden
 from .checks import run_checks
 from .isolation import IsolatedSubmission, Limits, SandboxError
 
@@ -59,12 +59,12 @@ def submission_digest(path: Path) -> str:
 
 def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None = None,
                      isolation: str = "auto", figures_dir: str | Path | None = None,
-                     videos: bool = False, limits: Limits | None = None) -> dict:
+                     videos: bool = False, limits: Limits | None = None, robot: str | None = None) -> dict:
     """Grade ``submission`` (a .py file or a folder) on every test of ``lab``, hidden ones included.
 
     Returns the record: lab, title, submission, digest, isolation, score, max_score, tests[]
     (name, score, max_score, passed, feedback, hint, hidden, figures). Never raises for what the
-    student's code does.
+    student's code does. ``robot``: every course fitted to that robot (:func:`sandbox.labs.fit_lab`).
     """
     path = Path(submission)
     if not path.exists():
@@ -75,11 +75,11 @@ def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None 
     forbidden = [LABS_DIR.resolve(), lab.directory.resolve()] + ([Path(hidden_dir).resolve()] if hidden_dir else [])
     forbidden = _outermost(forbidden, hidden_already=PACKAGE_DIR)
     if hidden_dir is not None:
-        lab = with_hidden_tests(lab, hidden_dir)
+        lab = with_hidden(lab, hidden_dir)
     name = submission_name(path)
     try:
         with IsolatedSubmission(path, limits or Limits(), isolation, forbidden=forbidden) as student:
-            report = run_checks(lab, student, include_hidden=True)
+            report = run_checks(lab, student, include_hidden=True, robot=robot)
             isolation_used = student.isolation_used
     except SandboxError as exc:
         raise GradingError(f"{path}: isolation: {exc}") from None
@@ -123,6 +123,8 @@ def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
                 drawn[key] = files
             entry["figures"].extend(drawn[key])
             entry["viewers"].append(pages[key])
+            if i < len(entry.get("runs", ())):  # the run's own record points at its pictures too
+                entry["runs"][i].update(figure=drawn[key][0], viewer=pages[key])
 
 
 def _safe_name(text: str) -> str:

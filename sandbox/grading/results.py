@@ -2,12 +2,30 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ..labs import Lab, LabRun, TestSpec
 from .report import text_report
 
 __all__ = ["LabReport", "TestResult"]
+
+def _number(value: float, digits: int) -> float | None:
+    return round(float(value), digits) if math.isfinite(value) else None
+
+
+def run_record(run: LabRun, passed: bool) -> dict:
+    """One closed-loop run in a report, every run of every test (text reports may fold them):
+    its label, course set, world, robot, outcome, final ρ [m] and η [rad], time [s]."""
+    record = {"label": run.course.label, "course": run.course_set.name, "world": run.course.world.name,
+              "robot": run.course.robot.name, "passed": bool(passed)}
+    result = run.result
+    if result is None:
+        return {**record, "outcome": "error", "error": run.error, "rho": None, "eta": None, "time": None}
+    return {**record, "outcome": result.outcome, "rho": _number(result.final_rho, 6),
+            "eta": _number(result.final_eta, 6), "time": _number(result.time, 3), "collisions": result.collisions,
+            **({"error": run.error} if run.error else {})}
+
 
 @dataclass(frozen=True)
 class TestResult:
@@ -35,7 +53,8 @@ class TestResult:
         return {"name": self.name, "check": self.check, "score": self.score, "max_score": self.max_score,
                 "passed": self.passed, "feedback": self.feedback, "hint": self.hint, "hidden": self.hidden,
                 "description": self.description, "cases": self.cases, "cases_passed": self.cases_passed,
-                "mistakes": list(self.mistakes)}
+                "mistakes": list(self.mistakes),
+                "runs": [run_record(run, ok) for run, ok in zip(self.runs, self.run_passed)]}
 
 
 @dataclass(frozen=True)

@@ -11,8 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..labs import load_lab, with_hidden_tests
+from ..labs import fit_lab, load_lab, with_hidden
 from .checks import InProcessSubmission, run_checks
+
+__all__ = ["CourseProblem", "Validation", "ensure_fair_once", "refuse_unfair", "validate_lab", "validation_text"]
 
 
 @dataclass(frozen=True)
@@ -51,11 +53,13 @@ def _reason(run) -> str:
     return " ".join(run.result.message.split())
 
 
-def validate_lab(lab, hidden_dir: str | Path | None = None) -> Validation:
-    """Run the reference on every course and test of ``lab`` (with ``hidden_dir``'s too)."""
+def validate_lab(lab, hidden_dir: str | Path | None = None, robot: str | None = None) -> Validation:
+    """Run the reference on every course and test of ``lab`` (with ``hidden_dir``'s too), each
+    course fitted to ``robot`` when one is given."""
     lab = load_lab(lab)
     if hidden_dir is not None:
-        lab = with_hidden_tests(lab, hidden_dir)
+        lab = with_hidden(lab, hidden_dir)
+    lab = fit_lab(lab, robot)
     reference = InProcessSubmission(lab.solution_path, capture_output=True)
     report = run_checks(lab, reference, include_hidden=True)
     found: dict[str, tuple[list[str], str]] = {}

@@ -33,18 +33,19 @@ from typing import Any
 
 from .runs import (PLAYBACK_HZ, LabRun, TickInfo, course_for_world, planned_waypoints, run_course, run_lab,
                    run_lab_course)
-from .spec import (CHECK_KINDS, COURSE_KINDS, LABS_DIR, ODOMETRY_INPUTS, Course, CourseSet, Lab, LabError, TestSpec,
-                   lab_directory, lab_folders, list_labs, load_lab, parse_lab,
-                   with_hidden_tests)
+from .hidden import with_hidden
+from .spec import (CHECK_KINDS, CLOSED_LOOP_KINDS, COURSE_KINDS, LABS_DIR, ODOMETRY_INPUTS, Course, CourseSet, Lab,
+                   LabError, SpecError, TestSpec, fit_lab, fit_world, lab_directory, lab_folders, list_labs, load_lab,
+                   parse_lab)
 from .student import (InProcessSubmission, StudentController, check_command, check_pose, load_solution,
                       reference_solution, robot_dict, submission_for)
 
 __all__ = [
-    "CHECK_KINDS", "COURSE_KINDS", "LABS_DIR", "ODOMETRY_INPUTS", "PLAYBACK_HZ", "Course", "CourseSet",
-    "InProcessSubmission", "Lab", "LabError", "LabRun", "StudentController", "TestSpec", "TickInfo", "check_command",
+    "CHECK_KINDS", "CLOSED_LOOP_KINDS", "COURSE_KINDS", "LABS_DIR", "ODOMETRY_INPUTS", "PLAYBACK_HZ", "Course",
+    "CourseSet", "InProcessSubmission", "Lab", "LabError", "LabRun", "SpecError", "fit_lab", "fit_world", "StudentController", "TestSpec", "TickInfo", "check_command",
     "check_lab", "check_pose", "course_for_world", "lab_directory", "lab_folders", "list_labs", "load_lab", "load_solution",
     "parse_lab", "planned_waypoints", "reference_solution", "robot_dict", "run_course", "run_lab", "run_lab_course",
-    "submission_for", "with_hidden_tests",
+    "submission_for", "with_hidden",
 ]
 
 

@@ -23,7 +23,7 @@ from ..kinematics import pose_errors
 from ..runner import RunResult, goal_reached, run_controller
 from ..sim import Simulation
 from ..world import World, WorldError, load_world
-from .spec import Course, CourseSet, Lab, LabError, load_lab
+from .spec import Course, CourseSet, Lab, LabError, SpecError, fit_lab, fit_world, load_lab
 from .student import StudentController, call_failure, check_pose, missing_message, robot_dict, submission_for
 
 __all__ = ["PLAYBACK_HZ", "LabRun", "TickInfo", "course_for_world", "planned_waypoints", "run_course", "run_lab",
@@ -233,8 +233,9 @@ def planned_waypoints(course: Course, course_set: CourseSet):
         from ..planning import plan
 
         result = plan(course.world, planner=course_set.planner, seed=course_set.planner_seed)
-        if not result.solved:
-            raise LabError(f"course {course.label!r}: the planner found no path ({result.message})")
+        if not result.solved:  # the course's fault, not the student's: grading stops (exit status 3)
+            raise SpecError(f"course set {course_set.name!r}, run {course.label!r} ({course.world.source}): "
+                            f"the planner found no path, so no student could drive it ({result.message})")
         _plan_cache[key] = result
     return _plan_cache[key]
 
@@ -302,15 +303,19 @@ def run_course(lab: Lab | int | str, courses: str | CourseSet | None = None, ind
         if course_set.kind == "three_commands":
             return _three_command_run(lab, course, course_set, submission, seed, on_tick, strict)
         return _closed_loop_run(lab, course, course_set, submission, seed, on_tick, strict)
+    except SpecError:
+        raise  # the course's fault: never charged to the student as a failed run
     except LabError as exc:
         if strict:
             raise
         return LabRun(course, course_set, None, str(exc))
 
 
-def course_for_world(lab: Lab, world: str | Path | World, courses: str | None = None) -> tuple[CourseSet, Course]:
+def course_for_world(lab: Lab, world: str | Path | World, courses: str | None = None,
+                     robot: str | None = None) -> tuple[CourseSet, Course]:
     """The lab's run settings on another world (its own start and goal; the lab's first
-    open-loop commands for lab 1)."""
+    open-loop commands for lab 1), fitted to ``robot`` — by default the lab's robot for that
+    course, or the world's own when the world file names another."""
     course_set = lab.course_set(courses or lab.run_courses)
     if not isinstance(world, World):
         try:
@@ -318,29 +323,32 @@ def course_for_world(lab: Lab, world: str | Path | World, courses: str | None = 
         except WorldError as exc:
             raise LabError(str(exc)) from None
     template = course_set.runs[lab.run_index]
-    robot = template.robot.name if world.robot_name == template.world.robot_name else world.robot_name
+    if robot is None:
+        robot = template.robot.name if world.robot_name == template.world.robot_name else world.robot_name
     try:
-        world = world.with_robot(robot)
+        fitted = fit_world(world, robot)
     except WorldError as exc:
         raise LabError(str(exc)) from None
-    return course_set, Course(world.name, world, template.commands)
+    return course_set, Course(fitted.name, fitted, template.commands,
+                              fitted.settings.time_limit / world.settings.time_limit)
 
 
 def run_lab(lab: Lab | int | str, solution=None, world: str | Path | World | None = None, seed: int = 0,
-            on_tick: Callable[[TickInfo], None] | None = None) -> RunResult:
+            on_tick: Callable[[TickInfo], None] | None = None, robot: str | None = None) -> RunResult:
     """Run a solution (default: the lab's reference ``solution.py``) on the lab's default course,
     or on ``world`` from its start to its goal, and return the :class:`~sandbox.runner.RunResult`
-    (``.trajectory`` holds every tick). Raises LabError when the solution cannot run."""
-    return run_lab_course(lab, solution, world, seed, on_tick).result
+    (``.trajectory`` holds every tick). Raises LabError when the solution cannot run. ``robot``:
+    the course fitted to another robot (:func:`~.spec.fit_lab`)."""
+    return run_lab_course(lab, solution, world, seed, on_tick, robot).result
 
 
 def run_lab_course(lab: Lab | int | str, solution=None, world: str | Path | World | None = None, seed: int = 0,
-                   on_tick: Callable[[TickInfo], None] | None = None) -> LabRun:
+                   on_tick: Callable[[TickInfo], None] | None = None, robot: str | None = None) -> LabRun:
     """:func:`run_lab`, returning the :class:`LabRun` (with the plan, waypoints and estimates)."""
-    lab = load_lab(lab)
+    lab = fit_lab(load_lab(lab), robot)
     if world is None:
         course_set = lab.course_set(lab.run_courses)
         course = course_set.runs[lab.run_index]
     else:
-        course_set, course = course_for_world(lab, world)
+        course_set, course = course_for_world(lab, world, robot=robot)
     return run_course(lab, course_set, course, solution, seed=seed, on_tick=on_tick, strict=True)

@@ -20,13 +20,14 @@ import numpy as np
 from ..contracts import ContractError, short_repr, wheel_commands
 from ..errors import InputError
 from ..fields import FieldReader
-from ..folders import LABS_DIR
+from ..folders import LABS_DIR, WORLDS_DIR
 from ..geometry import Pose, wrap_angle
 from ..robots import Robot, get_robot
 from ..world import World, WorldError, load_world
 
-__all__ = ["CHECK_KINDS", "COURSE_KINDS", "ODOMETRY_INPUTS", "Course", "CourseSet", "Lab", "LabError", "TestSpec",
-           "lab_directory", "lab_folders", "list_labs", "load_lab", "parse_lab", "with_hidden_tests"]
+__all__ = ["CHECK_KINDS", "CLOSED_LOOP_KINDS", "COURSE_KINDS", "ODOMETRY_INPUTS", "Course", "CourseSet", "Lab", "LabError",
+           "SpecError", "TestSpec", "fit_course", "fit_lab", "fit_world", "lab_directory", "lab_folders", "list_labs",
+           "load_lab", "parse_lab"]
 
 
 #: What each kind of course runs: the student entry point it needs, by default.
@@ -58,6 +59,17 @@ class LabError(InputError):
     """A lab, lab spec or solution file that cannot be used. ``str()`` is one line."""
 
 
+class SpecError(LabError):
+    """The instructor's side is at fault, never the student's: a lab spec, a hidden spec or a
+    course that cannot be used (unreadable, unsolvable, ...). One line, exit status 3."""
+
+    exit_status = 3
+
+
+#: The course kinds that run the student's code in closed loop (observation in, wheels out).
+CLOSED_LOOP_KINDS = ("controller", "waypoints")
+
+
 # --- the spec -------------------------------------------------------------------------------------
 
 
@@ -68,6 +80,7 @@ class Course:
     label: str
     world: World
     commands: tuple[tuple[float, float, float], ...] = ()  # open-loop (φ̇_L, φ̇_R [rad/s], duration [s])
+    time_scale: float = 1.0  # a course set's own time limit is stretched by this for a slower robot
 
     @property
     def start(self) -> Pose:
@@ -102,7 +115,7 @@ class CourseSet:
     stop_time: float = 0.3  # [s] three_commands: the robot stands still this long between commands
 
     def time_limit_for(self, course: Course) -> float:
-        return course.world.settings.time_limit if self.time_limit is None else self.time_limit
+        return course.world.settings.time_limit if self.time_limit is None else self.time_limit * course.time_scale
 
     def tolerances_for(self, course: Course) -> tuple[float, float]:
         s = course.world.settings
@@ -217,7 +230,7 @@ class _Reader(FieldReader):
     """The field reader, plus a lab spec's poses, worlds (cached) and command lists."""
 
     def __init__(self, source: str, directory: Path):
-        super().__init__(source, lambda source, where, expected: LabError(f"{source}: {where}: {expected}"))
+        super().__init__(source, lambda source, where, expected: SpecError(f"{source}: {where}: {expected}"))
         self.directory = directory
         self._worlds: dict[str, World] = {}
 
@@ -226,13 +239,23 @@ class _Reader(FieldReader):
         return Pose(x, y, wrap_angle(theta))
 
     def world(self, name: Any, where: str) -> World:
+        """A built-in world by name ('maze'), or a world file by its path — relative to this
+        spec's own folder, never to the current directory."""
         name = self.string(name, where)
         if name not in self._worlds:
-            local = self.directory / name
+            path = Path(name)
+            is_path = path.suffix.lower() in (".toml", ".yaml", ".yml") or len(path.parts) > 1
+            source = (path if path.is_absolute() else self.directory / path) if is_path else None
+            if source is not None and not source.is_file():
+                raise self.fail(where, f"expected a world file at {source} (paths are relative to the spec's "
+                                       f"folder), found nothing")
+            if source is None:  # a built-in world's name (load_world's message names the known ones)
+                builtin = WORLDS_DIR / f"{name}.toml"
+                source = builtin if builtin.is_file() else name
             try:
-                self._worlds[name] = load_world(local if local.suffix == ".toml" and local.exists() else name)
+                self._worlds[name] = load_world(source)
             except WorldError as exc:
-                raise self.fail(where, f"expected a built-in world or a .toml file ({exc})") from None
+                raise self.fail(where, f"expected a built-in world or a world file ({exc})") from None
         return self._worlds[name]
 
     def commands(self, value: Any, where: str) -> tuple[tuple[float, float, float], ...]:
@@ -260,10 +283,36 @@ def _course(read: _Reader, world: World, where: str, robot: str, label: str, sta
     if goal is not None:
         changes["goal"] = goal
     try:
-        placed = replace(world, **changes).with_robot(robot)  # with_robot validates the poses
+        placed = replace(world, **changes).with_robot(world.robot_name)  # with_robot validates the poses
+        fitted = fit_world(placed, robot)
     except (WorldError, KeyError) as exc:
         raise read.fail(where, f"expected poses clear of the obstacles of '{world.name}' ({exc})") from None
-    return Course(label, placed, commands)
+    return Course(label, fitted, commands, fitted.settings.time_limit / placed.settings.time_limit)
+
+
+def fit_world(world: World, robot: str) -> World:
+    """The one way a course is fitted to a robot, for ``robot =`` in a spec and ``--robot`` alike:
+    :meth:`World.fitted_to` (scaled up for a larger footprint, more time for a slower robot)."""
+    return world.fitted_to(robot)
+
+
+def fit_course(course: Course, robot: str) -> Course:
+    """``course`` fitted to ``robot``; its time scale grows with the world's time limit."""
+    fitted = fit_world(course.world, robot)
+    stretch = fitted.settings.time_limit / course.world.settings.time_limit
+    return replace(course, world=fitted, time_scale=course.time_scale * stretch)
+
+
+def fit_lab(lab: "Lab", robot: str | None) -> "Lab":
+    """Every course of ``lab`` fitted to ``robot`` (``--robot`` on lab run, lab check and grade)."""
+    if not robot:
+        return lab
+    try:
+        get_robot(robot)
+    except KeyError as exc:
+        raise LabError(f"--robot: {exc.args[0]}") from None
+    sets = {name: replace(cs, runs=tuple(fit_course(c, robot) for c in cs.runs)) for name, cs in lab.course_sets.items()}
+    return replace(lab, robot=get_robot(robot).name, course_sets=MappingProxyType(sets))
 
 
 def _read_course_set(read: _Reader, name: str, value: Any, lab_robot: str, lab_true_pose: bool) -> CourseSet:
@@ -491,34 +540,3 @@ def load_lab(name: int | str | Path | Lab, directory: Path = LABS_DIR) -> Lab:
     except (OSError, UnicodeDecodeError) as exc:
         raise LabError(f"{path}: cannot read the lab spec ({exc})") from None
     return parse_lab(text, folder, source=str(path))
-
-
-def with_hidden_tests(lab: Lab, hidden_dir: str | Path) -> Lab:
-    """The lab with the extra tests of ``hidden_dir/<slug>.toml`` (or ``hidden_dir/<slug>/lab.toml``);
-    they may add course sets of their own and are all hidden. No file: the lab unchanged."""
-    base = Path(hidden_dir)
-    for path in (base / f"{lab.slug}.toml", base / lab.slug / "lab.toml", base / f"lab{lab.number}.toml"):
-        if path.is_file():
-            break
-    else:
-        return lab
-    read = _Reader(str(path), lab.directory)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise read.fail("TOML", f"expected a readable TOML file ({exc})") from None
-    read.table(data, "", {"tests"}, {"courses", "tests"})
-    sets = dict(lab.course_sets)
-    extra_sets = data.get("courses", {})
-    if not isinstance(extra_sets, dict):
-        raise read.fail("courses", f"expected [courses.<name>] tables, got {short_repr(extra_sets)}")
-    for name, value in extra_sets.items():
-        if name in sets:
-            raise read.fail(f"courses.{name}", "a course set of this name is already in the lab spec")
-        sets[name] = _read_course_set(read, name, value, lab.robot, lab.true_pose)
-    if not isinstance(data["tests"], list):
-        raise read.fail("tests", "expected [[tests]] tables")
-    extra = tuple(_read_test(read, t, i, sets, lab.functions, force_hidden=True) for i, t in enumerate(data["tests"]))
-    return replace(lab, course_sets=MappingProxyType(sets), tests=lab.tests + extra)
-
-

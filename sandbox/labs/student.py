@@ -9,6 +9,7 @@ runner's protocol.
 
 from __future__ import annotations
 
+import builtins
 import contextlib
 import copy
 import importlib.util
@@ -93,6 +94,7 @@ class InProcessSubmission:
             signal.setitimer(signal.ITIMER_REAL, self.call_timeout)
         try:
             with contextlib.ExitStack() as stack:
+                stack.enter_context(_NoSandbox(self.path.parent))
                 if self.capture_output:
                     stack.enter_context(contextlib.redirect_stdout(tail))
                     stack.enter_context(contextlib.redirect_stderr(tail))
@@ -159,10 +161,46 @@ class InProcessSubmission:
 _module_counter = itertools.count(1)
 
 
+class _NoSandbox:
+    """While the student's code runs here, ``import sandbox`` in it fails as it does in isolation
+    (where the package is not there at all), so ``lab check`` and ``grade`` accept and refuse the
+    same files with the same words. Only the student's own files (its folder) are refused; this
+    process's own imports go through. Not a boundary — the isolation is — just the same answer."""
+
+    def __init__(self, folder: Path):
+        self.folder = str(folder.resolve())
+        self.previous: Callable | None = None
+
+    def _guarded(self, name, globals=None, locals=None, fromlist=(), level=0):
+        if level == 0 and name.partition(".")[0] == "sandbox" and globals is not None:
+            where = str(globals.get("__file__") or "")
+            if where and Path(where).resolve().is_relative_to(self.folder):
+                raise ModuleNotFoundError("No module named 'sandbox'", name="sandbox")
+        return self.previous(name, globals, locals, fromlist, level)
+
+    def __enter__(self) -> "_NoSandbox":
+        self.previous = builtins.__import__
+        builtins.__import__ = self._guarded
+        return self
+
+    def __exit__(self, *exc) -> None:
+        builtins.__import__ = self.previous
+
+
+def load_failure(filename: str, exc: BaseException, line: int | None, error: str) -> str:
+    """Why a student's file did not load, in the words of the isolated loader
+    (:mod:`sandbox.grading.isolation`), so both loaders say the same thing:
+    ``solution.py could not be compiled: SyntaxError: invalid syntax (solution.py, line 7)`` or
+    ``importing solution.py raised NameError: name 'x' is not defined (solution.py, line 3)``."""
+    if isinstance(exc, SyntaxError):  # IndentationError and TabError too; str() names the place
+        return f"{filename} could not be compiled: {type(exc).__name__}: {' '.join(str(exc).split())}"
+    where = filename if line is None else f"{filename}, line {line}"
+    return f"importing {filename} raised {error} ({where})"
+
+
 def load_solution(path: str | Path) -> ModuleType:
     """Import a student's file in this process. Errors are LabError with one line a student
-    can act on: ``solution.py, line 7: SyntaxError: invalid syntax``, or
-    ``solution.py raised NameError: name 'x' is not defined while loading (solution.py, line 3)``."""
+    can act on, the same as the isolated loader's (:func:`load_failure`)."""
     path = Path(path)
     if not path.is_file():
         raise LabError(f"{path}: no such file")
@@ -179,19 +217,15 @@ def load_solution(path: str | Path) -> ModuleType:
     writes_bytecode = sys.dont_write_bytecode
     sys.dont_write_bytecode = True
     try:
-        spec.loader.exec_module(module)
-    except SyntaxError as exc:  # IndentationError and TabError too
-        sys.modules.pop(name, None)
-        where = Path(exc.filename).name if exc.filename else path.name
-        raise LabError(f"{where}, line {exc.lineno}: {type(exc).__name__}: {exc.msg}") from None
+        with _NoSandbox(path.parent):
+            spec.loader.exec_module(module)
     except KeyboardInterrupt:
         sys.modules.pop(name, None)
         raise
     except BaseException as exc:  # noqa: BLE001 - anything the student's top level does
         sys.modules.pop(name, None)
         result = exception_result(exc, str(path))
-        where = path.name if result.line is None else f"{path.name}, line {result.line}"
-        raise LabError(f"{path.name} raised {result.error} while loading ({where})") from None
+        raise LabError(load_failure(path.name, exc, result.line, result.error)) from None
     finally:
         sys.dont_write_bytecode = writes_bytecode
         try:
