@@ -287,7 +287,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from .grading.checks import run_checks
-    from .labs import fit_lab, load_lab, submission_for
+    from .labs import load_lab, submission_for
 
     lab = load_lab(args.lab)
     # a file that does not load is graded 0, the reason in the report; no --solution: the reference
