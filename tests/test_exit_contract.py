@@ -94,3 +94,21 @@ def test_a_bundle_that_cannot_grade_its_reference_is_not_written(tmp_path):
     assert run.returncode == 3, run.stderr
     assert "not written" in line and "rushed" in line and "100 of 105" in line
     assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".autograder-")]
+
+
+def test_a_configuration_fault_at_grading_time_is_not_the_students(tmp_path):
+    """A bundle whose hidden spec names a world file it does not carry (built unchecked, as an
+    older bundle might be): the student reads it is not their fault, the instructor why, exit 3."""
+    from sandbox.grading.autograder import make_autograder, try_bundle
+    from sandbox.labs import load_lab
+
+    hidden = tmp_path / "hidden"
+    hidden.mkdir()
+    (hidden / "lab2_ik_three_command.toml").write_text(RUSHED_LAB2.replace('world = "empty"', 'world = "gone.toml"'))
+    bundle = make_autograder(2, tmp_path / "lab2.zip", hidden, self_check=False)
+    run, results = try_bundle(bundle, tmp_path / "autograder", load_lab(2).solution_path)
+    assert run.returncode == 3, run.stdout + run.stderr
+    assert "instructor's side is at fault" in run.stderr and "gone.toml" in run.stderr
+    assert results["score"] == 0 and "no fault of yours" in results["output"]
+    (instructors,) = results["tests"]
+    assert instructors["visibility"] == "hidden" and "gone.toml" in instructors["output"]

@@ -201,27 +201,38 @@ def _scratch_python(venv: Path) -> None:
         (venv / "bin" / "python").symlink_to(sys.executable)
 
 
+def try_bundle(bundle: str | Path, root: Path, submission: Path) -> tuple[subprocess.CompletedProcess, dict | None]:
+    """Unpack ``bundle`` into a Gradescope layout at ``root`` (``AUTOGRADER_ROOT``, with this
+    Python standing in for setup.sh's venv), run its ``run_autograder`` on ``submission`` (a .py
+    file) and return the finished process and the results.json it wrote (None if none)."""
+    source = root / "source"
+    with zipfile.ZipFile(bundle) as z:
+        z.extractall(source)
+        for info in z.infolist():
+            os.chmod(source / info.filename, info.external_attr >> 16 & 0o777)
+    (root / "submission").mkdir(parents=True)
+    shutil.copy(submission, root / "submission" / "solution.py")
+    _scratch_python(root / "venv")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    env["AUTOGRADER_ROOT"] = str(root)
+    run = subprocess.run([str(source / "run_autograder")], cwd=root, env=env, capture_output=True, text=True)
+    try:
+        return run, json.loads((root / "results" / "results.json").read_text())
+    except (OSError, ValueError):
+        return run, None
+
+
 def check_bundle(bundle: str | Path, lab) -> str | None:
-    """Unpack ``bundle`` into a scratch Gradescope layout (``AUTOGRADER_ROOT``, with this Python
-    standing in for setup.sh's venv), run its ``run_autograder`` on the lab's reference solution
-    and return what went wrong (one line), or None when the reference gets full marks."""
+    """Grade the lab's reference solution (the bundle's own copy) with ``bundle`` in a scratch
+    layout (:func:`try_bundle`); what went wrong (one line), or None when it gets full marks."""
     with tempfile.TemporaryDirectory(prefix="autograder-check-") as scratch:
-        root = Path(scratch)
-        source = root / "source"
         with zipfile.ZipFile(bundle) as z:
-            z.extractall(source)
-            for info in z.infolist():
-                os.chmod(source / info.filename, info.external_attr >> 16 & 0o777)
-        (root / "submission").mkdir()
-        shutil.copy(source / _lab_folder_in_bundle(lab) / lab.solution_path.name, root / "submission" / "solution.py")
-        _scratch_python(root / "venv")
-        env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
-        env["AUTOGRADER_ROOT"] = str(root)
-        run = subprocess.run([str(source / "run_autograder")], cwd=root, env=env, capture_output=True, text=True)
+            reference = z.read(f"{_lab_folder_in_bundle(lab)}/{lab.solution_path.name}")
+        solution = Path(scratch) / "reference.py"
+        solution.write_bytes(reference)
+        run, results = try_bundle(bundle, Path(scratch) / "autograder", solution)
         said = " ".join((run.stderr.strip().splitlines() or [""])[0].split())
-        try:
-            results = json.loads((root / "results" / "results.json").read_text())
-        except (OSError, ValueError):
+        if results is None:
             return f"the bundle wrote no results grading the lab's reference (exit status {run.returncode}: {said})"
         failed = [t for t in results.get("tests", []) if t.get("status") != "passed"]
         if run.returncode != 0 or failed or not results.get("tests"):

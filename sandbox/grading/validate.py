@@ -8,10 +8,11 @@ with the tests it fails and why.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+from types import MappingProxyType
 
-from ..labs import fit_lab, load_lab, with_hidden
+from ..labs import SpecError, fit_lab, load_lab, planned_waypoints, with_hidden
 from .checks import InProcessSubmission, run_checks
 
 __all__ = ["CourseProblem", "Validation", "ensure_fair_once", "refuse_unfair", "validate_lab", "validation_text"]
@@ -53,6 +54,29 @@ def _reason(run) -> str:
     return " ".join(run.result.message.split())
 
 
+def _without_unplannable(lab, found: dict) -> object:
+    """``lab`` without the courses the planner cannot solve (each noted in ``found``), so the
+    reference can be run on the rest; a test left with no course is left out."""
+    sets = dict(lab.course_sets)
+    for name, course_set in lab.course_sets.items():
+        if course_set.kind != "waypoints":
+            continue
+        keep = []
+        for index, course in enumerate(course_set.runs):
+            try:
+                if not course.world.waypoints:
+                    planned_waypoints(course, course_set)
+                keep.append(course)
+            except SpecError as exc:
+                where = (f"course set {name!r}, run {index + 1} ({course.label}: {course.world.name}, "
+                         f"{course.robot.name})")
+                tests = [t.name for t in lab.tests if t.courses == name]
+                found[where] = (tests, str(exc).split(": ", 1)[-1])
+        sets[name] = replace(course_set, runs=tuple(keep))
+    tests = tuple(t for t in lab.tests if not t.courses or sets[t.courses].runs)
+    return replace(lab, course_sets=MappingProxyType(sets), tests=tests)
+
+
 def validate_lab(lab, hidden_dir: str | Path | None = None, robot: str | None = None) -> Validation:
     """Run the reference on every course and test of ``lab`` (with ``hidden_dir``'s too), each
     course fitted to ``robot`` when one is given."""
@@ -60,9 +84,10 @@ def validate_lab(lab, hidden_dir: str | Path | None = None, robot: str | None = 
     if hidden_dir is not None:
         lab = with_hidden(lab, hidden_dir)
     lab = fit_lab(lab, robot)
+    found: dict[str, tuple[list[str], str]] = {}
+    lab = _without_unplannable(lab, found)
     reference = InProcessSubmission(lab.solution_path, capture_output=True)
     report = run_checks(lab, reference, include_hidden=True)
-    found: dict[str, tuple[list[str], str]] = {}
     runs = set()
     for test in report.tests:
         for run in test.runs:
