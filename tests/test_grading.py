@@ -443,6 +443,10 @@ def test_failed_runs_get_a_summary_figure_listed_in_the_report(tmp_path):
             assert f"figure: {figure}" in report
             figures.add(figure)
         assert len(t["viewers"]) == len(t["figures"])  # a step-through page beside each figure
+        # every run is in the record; a failed one points at its own figure and page
+        failed = [r for r in t["runs"] if not r["passed"]]
+        assert len(t["runs"]) == t["cases"] and [r["figure"] for r in failed] == t["figures"]
+        assert [r["viewer"] for r in failed] == t["viewers"] and all(r["robot"] == "e-puck" for r in t["runs"])
         for page in t["viewers"]:
             assert page.endswith(".html") and Path(page).stat().st_size > 1000 and f"viewer: {page}" in report
     # a run that failed two tests is drawn once, and listed in both
