@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from instructor_courses import RUSHED_LAB2, sandbox_cli
 
 from sandbox.cli import main
 from sandbox.grading.cli import gradescope_results_path
@@ -19,26 +19,8 @@ from sandbox.grading.grade import GradingError
 ROOT = Path(__file__).resolve().parent.parent
 MISTAKES = ROOT / "tests" / "mistakes"
 
-# a hidden test lab 2's reference cannot pass: three commands in half a second
-RUSHED_LAB2 = """
-[courses.rushed]
-kind = "three_commands"
-position_tolerance = 0.02
-heading_tolerance = 0.05
-time_limit = 0.5
-runs = [{ world = "empty", label = "too little time", start = [0.5, 0.5, 0.0], goal = [1.5, 1.2, 1.5708] }]
-
-[[tests]]
-name = "rushed"
-check = "reach"
-courses = "rushed"
-points = 5
-"""
 
 
-def sandbox_cli(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "sandbox", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=600)
 
 
 def one_line(run: subprocess.CompletedProcess, command: str) -> str:
