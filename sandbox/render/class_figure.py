@@ -33,14 +33,13 @@ def save_class_figure(summary: "ClassSummary", scores: Sequence[float], out_path
 
     top = summary.max_score or 1.0
     scores_ax.hist(list(scores), bins=BINS, range=(0.0, top), color=COLORS["trail"], edgecolor=COLORS["figure"])
-    for value, style, label in ((summary.median, "-", "median"), (summary.q1, ":", "quartiles"), (summary.q3, ":", None)):
-        scores_ax.axvline(value, color=COLORS["goal"], linestyle=style, linewidth=1.5, label=label)
+    for value, style in ((summary.median, "-"), (summary.q1, ":"), (summary.q3, ":")):
+        scores_ax.axvline(value, color=COLORS["goal"], linestyle=style, linewidth=1.5)
     scores_ax.set_xlim(0.0, top)
-    scores_ax.set_xlabel(f"score (of {top:g})")
+    scores_ax.set_xlabel(f"score (of {top:g}); solid line: median, dotted: quartiles")  # no legend over the bars
     scores_ax.set_ylabel("submissions")
     scores_ax.yaxis.get_major_locator().set_params(integer=True)
     scores_ax.set_title(f"{summary.count} submissions: mean {summary.mean:g}, median {summary.median:g}")
-    scores_ax.legend(loc="upper left", frameon=False)
 
     names = [t.name for t in summary.tests]
     rates = [100.0 * t.rate for t in summary.tests]
