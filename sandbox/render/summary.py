@@ -325,7 +325,7 @@ def _error_panels(axes: list, world: "World", t: np.ndarray, errors: np.ndarray,
     ax.set_ylim(bottom=0)
     for ax, col, name in ((axes[1], 1, "α"), (axes[2], 2, "η")):
         ax.plot(t, errors[:, col], color=COLORS["path"] if col == 1 else COLORS["goal"], linewidth=1.3,
-                label="α (none where ρ ≤ tolerance)" if col == 1 else name)
+                label="α\n(none where ρ ≤\ntolerance)" if col == 1 else name)
         ax.set_ylim(-math.pi * 1.08, math.pi * 1.08)
         ax.set_yticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi], ["−π", "−π/2", "0", "π/2", "π"])
         ax.set_ylabel(f"{name} [rad]")
