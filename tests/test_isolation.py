@@ -20,7 +20,9 @@ from pathlib import Path
 
 import pytest
 
+from sandbox.grading import bwrap as bwrap_mod
 from sandbox.grading import isolation as iso
+from sandbox.grading.runtime import Runtime
 from sandbox.grading.isolation import (
     KINDS,
     CallResult,
@@ -35,7 +37,7 @@ from sandbox.grading.isolation import (
 HOSTILE = Path(__file__).parent / "hostile"
 BWRAP_OK, BWRAP_DETAIL = bwrap_status()
 needs_bwrap = pytest.mark.skipif(not BWRAP_OK, reason=f"bwrap unusable: {BWRAP_DETAIL}")
-MODES = ["rlimits", pytest.param("bwrap", marks=needs_bwrap)]
+MODES = ["landlock", pytest.param("bwrap", marks=needs_bwrap)]
 IS_ROOT = os.geteuid() == 0
 SYSTEM_PYTHON = "/usr/bin/python3"
 
@@ -110,7 +112,7 @@ def assert_grader_unaffected(mode: str) -> None:
                    "type": builtins.type, "dumps": json.dumps, "loads": json.loads,
                    "check": iso.check_wheel_command}[k]
         assert current is v, f"{k} was changed in the grader"
-    with IsolatedSubmission(hostile("well_behaved"), FAST, isolation=mode) as sub:
+    with IsolatedSubmission(hostile("well_behaved"), FAST, isolation=mode, trusted=True) as sub:
         r = sub.call("forward_kinematics", 0.05, 0.2, 1.0, 3.0)
         assert r.ok and r.value == pytest.approx([0.1, 0.5]), r
         h = sub.create("Controller", {"gain": 2.0})
@@ -125,7 +127,7 @@ def graded(name: str, mode: str, limits: Limits = FAST, **kw):
     stage = None
     try:
         sub.start()
-        stage = sub._stage
+        stage = sub.staging_folder
         yield sub
     finally:
         sub.close()
@@ -310,7 +312,7 @@ def test_reading_the_reference_solution(mode: str, tmp_path: Path) -> None:
     secret = repo / "labs" / "lab1" / "solution.py"
     secret.parent.mkdir(parents=True)
     secret.write_text("REFERENCE = 'the answer'\n")
-    for hook in ([True, False] if mode == "bwrap" else [True]):
+    for hook in (True, False):  # the boundary holds without the audit hook
         with graded("read_secrets", mode, forbidden=[repo], audit_hook=hook) as sub:
             for target in (secret, Path("/work/main/labs"), Path(iso.__file__),
                            Path(__file__)):
@@ -319,14 +321,17 @@ def test_reading_the_reference_solution(mode: str, tmp_path: Path) -> None:
                 assert "the answer" not in (r.error or "") + r.stdout_tail
             listed = sub.call("listing", str(repo))
             assert_failed(listed, "exception")
-            if not hook:  # only what the sandbox mounts is there at all
-                rt = iso._runtime(None)
+            if not hook:  # only what the sandbox mounts (bwrap) or allows (Landlock) is there at all
+                rt = iso.runtime(None)
                 files = sub.call("walk_up", [rt.base_prefix, *rt.site_packages], timeout=5.0)
                 assert files.ok, files
                 assert str(secret) not in files.value
                 assert not any(f.startswith(("/work/main/labs", "/work/main/sandbox", str(tmp_path)))
                                for f in files.value)
-                assert "/submission/read_secrets.py" in files.value
+                if mode == "bwrap":
+                    assert "/submission/read_secrets.py" in files.value
+                else:  # Landlock: "/" itself cannot be listed
+                    assert files.value == []
 
 
 def test_the_hook_denies_listing_outside_the_submission(mode: str) -> None:
@@ -338,7 +343,7 @@ def test_the_hook_denies_listing_outside_the_submission(mode: str) -> None:
 
 def test_writing_a_results_file(mode: str, tmp_path: Path) -> None:
     results = tmp_path / "results" / "results.json"
-    for hook in ([True, False] if mode == "bwrap" else [True]):
+    for hook in (True, False):  # the boundary holds without the audit hook
         with graded("write_results", mode, audit_hook=hook) as sub:
             r = sub.call("write", "/autograder/results/results.json")
             assert_failed(r, "exception", "write raised")
@@ -362,7 +367,7 @@ def test_network_connection(mode: str) -> None:
     server.setblocking(False)
     port = server.getsockname()[1]
     try:
-        for hook in ([True, False] if mode == "bwrap" else [True]):
+        for hook in (True, False):  # the boundary holds without the audit hook
             with graded("network", mode, audit_hook=hook, seccomp=hook) as sub:
                 r = sub.call("connect", port)
                 assert_failed(r, "exception", "connect raised")
@@ -386,7 +391,7 @@ def test_import_sandbox_at_import(mode: str) -> None:
 
 
 def test_reaching_the_grader_package_from_a_call(mode: str) -> None:
-    for hook in ([True, False] if mode == "bwrap" else [True]):
+    for hook in (True, False):  # the boundary holds without the audit hook
         with graded("reach_sandbox", mode, audit_hook=hook) as sub:
             assert_failed(sub.call("reach"), "exception", "ModuleNotFoundError")
             assert_failed(sub.call("editable_trick"), "exception")
@@ -503,11 +508,11 @@ def test_numpy_values_become_numbers_and_lists(mode: str) -> None:
         assert again.call("numpy_values").value["random"] == first  # np.random seeded
 
 
-def test_same_results_and_determinism_in_both_modes() -> None:
-    modes = ["rlimits"] + (["bwrap"] if BWRAP_OK else [])
+def test_same_results_and_determinism_in_every_mode() -> None:
+    modes = ["landlock", "rlimits"] + (["bwrap"] if BWRAP_OK else [])
     seen = []
     for m in modes:
-        with IsolatedSubmission(hostile("well_behaved"), FAST, isolation=m) as sub:
+        with IsolatedSubmission(hostile("well_behaved"), FAST, isolation=m, trusted=True) as sub:
             h = sub.create("Controller", {"gain": 0.5})
             seen.append((sub.call("forward_kinematics", 0.03, 0.15, 2.0, -1.0).value,
                          sub.call_method(h, "step", OBS).value,
@@ -526,39 +531,39 @@ def test_identity_limits_and_report(mode: str) -> None:
                 assert ident["uid"] != 0 and "all capabilities dropped" in used
             assert ident["cwd"] == "/tmp"
         else:
-            assert used.startswith("rlimits only") and "Weaker than namespaces" in used
+            assert used.startswith("Landlock ABI") and "kernel-enforced" in used
+            if IS_ROOT:
+                assert ident["uid"] == sub.sandbox_uid != 0 and "unprivileged uid" in used
         if mode == "bwrap" or IS_ROOT:
             assert ident["nproc"] == FAST.processes
         st = sub.stats
         assert st.calls == 1 and st.cpu_s > 0 and st.restarts == 0 and st.startup_s > 0
 
 
-@pytest.mark.skipif(not (IS_ROOT and os.path.exists(SYSTEM_PYTHON)),
-                    reason="needs root and a system Python readable by other users")
-def test_fallback_drops_to_an_unprivileged_uid_when_it_can() -> None:
-    sub = IsolatedSubmission(hostile("well_behaved"), FAST, isolation="rlimits", python=SYSTEM_PYTHON)
-    if sub._uid is None:
-        sub.close()
-        pytest.skip(f"system Python not usable by other users: {sub._uid_note}")
-    with sub:
+@pytest.mark.skipif(not IS_ROOT, reason="needs root to give the child a uid of its own")
+@pytest.mark.parametrize("isolation", ["landlock", "rlimits"])
+def test_fallback_runs_as_a_dedicated_uid_even_from_a_0700_home(isolation: str) -> None:
+    """The interpreter here lives under /root (mode 0700): the staged runtime is what the uid runs."""
+    with IsolatedSubmission(hostile("well_behaved"), FAST, isolation=isolation, trusted=True) as sub:
         assert "runs as unprivileged uid" in sub.isolation_used
         ident = sub.call("identity").value
-        assert ident["uid"] == sub._uid != 0 and ident["nproc"] == FAST.processes
+        assert ident["uid"] == sub.sandbox_uid != 0 and ident["nproc"] == FAST.processes
+        stage = sub.staging_folder
+        assert stage is not None and stage.stat().st_uid == sub.sandbox_uid
+        assert stage.stat().st_mode & 0o777 == 0o700
     assert_clean(sub, None)
-    # without the hook, RLIMIT_NPROC stops the fork bomb, and kill(-1) as the
+    # without the hook and seccomp, RLIMIT_NPROC stops the fork bomb, and kill(-1) as the
     # sandbox uid removes the orphans on close
-    with graded("fork_bomb", "rlimits", python=SYSTEM_PYTHON, audit_hook=False,
-                seccomp=False) as bomb:
+    with graded("fork_bomb", isolation, audit_hook=False, seccomp=False, trusted=True) as bomb:
         r = bomb.call("forward_kinematics", 1, 1, 1, 1, timeout=5.0)
         assert_failed(r, "exception", "BlockingIOError")
-    with graded("setsid_grandchild", "rlimits", python=SYSTEM_PYTHON, audit_hook=False,
-                seccomp=False) as orphans:
+    with graded("setsid_grandchild", isolation, audit_hook=False, seccomp=False, trusted=True) as orphans:
         assert orphans.call("spawn").ok
 
 
 def test_total_time_budget() -> None:
     limits = Limits(call_wall_s=5.0, total_wall_s=1.0)
-    with graded("well_behaved", "rlimits", limits) as sub:
+    with graded("well_behaved", "landlock", limits) as sub:
         assert sub.call("nap", 0.2).ok
         assert sub.call("nap", 0.2).ok
         r = sub.call("nap", 5.0)
@@ -586,20 +591,20 @@ def test_folder_resolution(tmp_path: Path) -> None:
     one = tmp_path / "one"
     one.mkdir()
     (one / "my_lab.py").write_text("def f():\n    return 1\n")
-    with IsolatedSubmission(one, FAST, isolation="rlimits") as sub:
+    with IsolatedSubmission(one, FAST, isolation="landlock") as sub:
         assert sub.module_file == "my_lab.py" and sub.call("f").value == 1
     two = tmp_path / "two"
     two.mkdir()
     (two / "a.py").write_text("x = 1\n")
     (two / "b.py").write_text("x = 2\n")
-    with IsolatedSubmission(two, FAST, isolation="rlimits") as sub:
+    with IsolatedSubmission(two, FAST, isolation="landlock") as sub:
         assert_failed(sub.import_result, "missing", "several Python files (a.py, b.py)")
         assert_failed(sub.call("f"), "missing", "could not be imported")
-    with IsolatedSubmission(two, FAST, isolation="rlimits", main="b.py") as sub:
+    with IsolatedSubmission(two, FAST, isolation="landlock", main="b.py") as sub:
         assert sub.import_result.ok and sub.names["x"] == "other"
     empty = tmp_path / "empty"
     empty.mkdir()
-    with IsolatedSubmission(empty, FAST, isolation="rlimits") as sub:
+    with IsolatedSubmission(empty, FAST, isolation="landlock") as sub:
         assert_failed(sub.import_result, "missing", "no Python (.py) file")
     with pytest.raises(FileNotFoundError):
         IsolatedSubmission(tmp_path / "nope", FAST)
@@ -640,10 +645,10 @@ def test_forbidden_folder_inside_a_mounted_folder_is_hidden(tmp_path: Path,
     (site / "answers" / "__init__.py").write_text("REFERENCE = 'the answer'\n")
     (site / "sandbox").mkdir()
     (site / "sandbox" / "__init__.py").write_text("INSTALLED = True\n")
-    real = iso._runtime(None)
-    fake = iso._Runtime(real.executable, real.stdlib, real.site_packages + (str(site),),
-                        real.base_prefix, real.version)
-    monkeypatch.setattr(iso, "_runtime", lambda python=None: fake)
+    real = iso.runtime(None)
+    fake = Runtime(real.executable, real.stdlib, real.site_packages + (str(site),),
+                   real.base_prefix, real.version)
+    monkeypatch.setattr(iso, "runtime", lambda python=None: fake)
     (tmp_path / "sub").mkdir()
     (tmp_path / "sub" / "solution.py").write_text(
         "import os\n"
@@ -668,30 +673,58 @@ def test_forbidden_folder_inside_a_mounted_folder_is_hidden(tmp_path: Path,
         assert r.value["sandbox"] == "ModuleNotFoundError"
 
 
-def test_bwrap_unavailable_falls_back_cleanly(monkeypatch: pytest.MonkeyPatch) -> None:
-    rt = iso._runtime(None)
-    monkeypatch.setitem(iso._BWRAP_STATUS, rt.executable, (False, "bubblewrap not installed"))
+def _stand_in_bwrap(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A ``bwrap`` on PATH that cannot create namespaces, as inside many containers."""
+    fake = folder / "bwrap"
+    fake.write_text("#!/bin/sh\n[ \"$1\" = --version ] && { echo 'bubblewrap 0.0'; exit 0; }\n"
+                    "echo 'bwrap: No permissions to creating new namespace' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{folder}:{os.environ['PATH']}")
+
+
+def test_bwrap_unable_to_create_namespaces_falls_back_to_landlock(tmp_path: Path,
+                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    _stand_in_bwrap(tmp_path, monkeypatch)
+    assert iso.boundary_for("auto") == "landlock"
     with IsolatedSubmission(hostile("well_behaved"), FAST, isolation="auto") as sub:
-        assert sub.mode == "rlimits"
-        assert sub.isolation_used.startswith("rlimits only (bubblewrap not installed)")
+        assert sub.mode == "landlock"
+        assert sub.isolation_used.startswith("Landlock ABI")
+        assert "bubblewrap failed here (bwrap: No permissions to creating new namespace)" in sub.isolation_used
         assert sub.call("ok").ok
-    with pytest.raises(SandboxError, match="bubblewrap not installed"):
+    with pytest.raises(SandboxError, match="No permissions to creating new namespace"):
         IsolatedSubmission(hostile("well_behaved"), FAST, isolation="bwrap")
+
+
+def test_no_boundary_at_all_refuses_unless_the_code_is_trusted(tmp_path: Path,
+                                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    _stand_in_bwrap(tmp_path, monkeypatch)
+    monkeypatch.setenv("SANDBOX_ISOLATION_OFF", "landlock")
+    with pytest.raises(SandboxError, match=r"refusing to run untrusted code without a kernel boundary "
+                       r"\(bubblewrap failed here .*; Landlock switched off .*\); only for code you trust"):
+        IsolatedSubmission(hostile("well_behaved"), FAST)
+    with pytest.raises(SandboxError, match="refusing"):
+        IsolatedSubmission(hostile("well_behaved"), FAST, isolation="rlimits")
+    with IsolatedSubmission(hostile("well_behaved"), FAST, trusted=True) as sub:
+        assert sub.mode == "rlimits" and sub.call("ok").ok
+        assert sub.isolation_used.startswith("rlimits only (trusted code: no kernel boundary on files")
+    with pytest.raises(SandboxError, match="Landlock switched off"):
+        IsolatedSubmission(hostile("well_behaved"), FAST, isolation="landlock")
 
 
 @needs_bwrap
 def test_bwrap_failing_at_start_up_falls_back_in_auto_mode(monkeypatch: pytest.MonkeyPatch) -> None:
-    real = iso._bwrap_argv
+    real = bwrap_mod.bwrap_argv
 
     def broken(*args, **kw):
         argv = real(*args, **kw)
         return argv[:-1] + ["--ro-bind", "/nonexistent-sandbox-test", "/x", "--"]
 
-    monkeypatch.setattr(iso, "_bwrap_argv", broken)
+    monkeypatch.setattr(bwrap_mod, "bwrap_argv", broken)
     with IsolatedSubmission(hostile("well_behaved"), FAST, isolation="auto") as sub:
         assert sub.call("ok").ok
-        assert sub.mode == "rlimits"
-        assert sub.isolation_used.startswith("rlimits only (bubblewrap could not start the submission")
+        assert sub.mode == "landlock"
+        assert sub.isolation_used.startswith("Landlock ABI")
+        assert "bubblewrap could not start the submission" in sub.isolation_used
     with pytest.raises(SandboxError, match="did not start"):
         with IsolatedSubmission(hostile("well_behaved"), FAST, isolation="bwrap") as sub:
             pass
@@ -704,7 +737,7 @@ def test_auto_prefers_bubblewrap() -> None:
 
 
 def test_api_misuse_and_close() -> None:
-    sub = IsolatedSubmission(hostile("well_behaved"), FAST, isolation="rlimits")
+    sub = IsolatedSubmission(hostile("well_behaved"), FAST, isolation="landlock")
     with pytest.raises(TypeError, match="not JSON-serialisable|cannot send"):
         sub.call("forward_kinematics", object())
     assert sub.call("ok").ok
@@ -724,8 +757,8 @@ def test_api_misuse_and_close() -> None:
 def test_bwrap_argv_hides_forbidden_folders_inside_mounts(tmp_path: Path) -> None:
     site = tmp_path / "site"
     (site / "secret").mkdir(parents=True)
-    rt = iso._Runtime("/usr/bin/python3", (), (str(site),), "/usr", (3, 11))
-    argv = iso._bwrap_argv("bwrap", rt, tmp_path, scratch_bytes=1 << 20,
+    rt = Runtime("/usr/bin/python3", (), (str(site),), "/usr", (3, 11))
+    argv = bwrap_mod.bwrap_argv("bwrap", rt, tmp_path, scratch_bytes=1 << 20,
                            hidden=[str(site / "secret"), "/elsewhere"], info_fd=None, as_root=True)
     assert ["--ro-bind", str(site), str(site)] == argv[argv.index(str(site)) - 1:][:3]
     tmpfs = [argv[i + 1] for i, a in enumerate(argv) if a == "--tmpfs"]

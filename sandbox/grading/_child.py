@@ -200,131 +200,160 @@ def _drop_privileges(cfg):
 
 # --------------------------------------------------------------------------- seccomp
 
-# Syscall numbers per architecture (only the ones the filter looks at).
-_SYSCALLS = {
-    "x86_64": (0xC000003E, {
-        "fork": 57, "vfork": 58, "clone": 56, "clone3": 435, "execve": 59, "execveat": 322,
-        "socket": 41, "socketpair": 53, "ptrace": 101, "process_vm_readv": 310,
-        "process_vm_writev": 311, "kill": 62, "tkill": 200, "tgkill": 234,
-        "io_uring_setup": 425, "perf_event_open": 298, "userfaultfd": 323,
-        "pidfd_send_signal": 424, "pidfd_getfd": 438,
-    }),
-    "aarch64": (0xC00000B7, {
-        "clone": 220, "clone3": 435, "execve": 221, "execveat": 281, "socket": 198,
-        "socketpair": 199, "ptrace": 117, "process_vm_readv": 270, "process_vm_writev": 271,
-        "kill": 129, "tkill": 130, "tgkill": 131, "io_uring_setup": 425,
-        "perf_event_open": 241, "userfaultfd": 282, "pidfd_send_signal": 424,
-        "pidfd_getfd": 438,
-    }),
-}
-
-
-def _seccomp_program(machine, own_pid):
-    """A classic-BPF seccomp filter, as a list of (code, jt, jf, k), or None.
-
-    Denies, in the kernel and whatever the uid: new processes (fork, vfork,
-    clone without CLONE_THREAD; clone3 answers ENOSYS so that glibc falls back
-    to clone for threads), exec, sockets other than AF_UNIX, ptrace and
-    process_vm_*, signals to other processes, io_uring, perf events,
-    userfaultfd, pidfd signals and fd theft, and every syscall of another ABI
-    (i386 through int 0x80, x32).
-    """
-    if machine not in _SYSCALLS:
-        return None
-    arch, nr = _SYSCALLS[machine]
-    LD, JEQ, JGE, JSET, RET = 0x20, 0x15, 0x35, 0x45, 0x06
-    ALLOW, ERRNO = 0x7FFF0000, 0x00050000
-    EPERM, ENOSYS = 1, 38
-    CLONE_THREAD, AF_UNIX = 0x00010000, 1
-    ARG0 = 16  # offsetof(struct seccomp_data, args[0]) (low 32 bits on little-endian)
-
-    code = []  # items: (op, k, jt_label, jf_label) or ("label", name) or ("ret", k)
-
-    def jeq(k, yes, no=None):
-        code.append((JEQ, k, yes, no))
-
-    code.append((LD, 4, None, None))  # arch
-    jeq(arch, None, "deny_nosys")
-    code.append((LD, 0, None, None))  # syscall number
-    code.append((JGE, 0x40000000, "deny_nosys", None))  # x32 ABI
-    deny = ["fork", "vfork", "execve", "execveat", "ptrace", "process_vm_readv",
-            "process_vm_writev", "perf_event_open", "userfaultfd", "pidfd_send_signal",
-            "pidfd_getfd", "tkill"]
-    for name in deny:
-        if name in nr:
-            jeq(nr[name], "deny_perm")
-    for name in ("clone3", "io_uring_setup"):
-        jeq(nr[name], "deny_nosys")
-    jeq(nr["clone"], "clone")
-    jeq(nr["socket"], "socket")
-    jeq(nr["socketpair"], "socket")
-    jeq(nr["kill"], "own_pid")
-    jeq(nr["tgkill"], "own_pid")
-    code.append(("ret", ALLOW))
-    code.append(("label", "clone"))
-    code.append((LD, ARG0, None, None))
-    code.append((JSET, CLONE_THREAD, "allow", "deny_perm"))
-    code.append(("label", "socket"))
-    code.append((LD, ARG0, None, None))
-    jeq(AF_UNIX, "allow", "deny_perm")
-    code.append(("label", "own_pid"))
-    code.append((LD, ARG0, None, None))
-    jeq(own_pid & 0xFFFFFFFF, "allow")
-    jeq(0, "allow", "deny_perm")
-    code.append(("label", "allow"))
-    code.append(("ret", ALLOW))
-    code.append(("label", "deny_perm"))
-    code.append(("ret", ERRNO | EPERM))
-    code.append(("label", "deny_nosys"))
-    code.append(("ret", ERRNO | ENOSYS))
-
-    labels, index = {}, 0
-    for item in code:
-        if item[0] == "label":
-            labels[item[1]] = index
-        else:
-            index += 1
-    prog, index = [], 0
-    for item in code:
-        if item[0] == "label":
-            continue
-        if item[0] == "ret":
-            prog.append((RET, 0, 0, item[1]))
-        else:
-            op, k, yes, no = item
-
-            def rel(label):
-                if label is None:
-                    return 0
-                off = labels[label] - (index + 1)
-                if not 0 <= off <= 255:
-                    raise ValueError("seccomp jump out of range")
-                return off
-
-            prog.append((op, rel(yes) if op != LD else 0, rel(no) if op != LD else 0, k))
-        index += 1
-    return prog
+# The filter is built with libseccomp (the library container runtimes use), through ctypes: it
+# knows every architecture's syscall numbers and assembles the BPF. It is an allow-list: every
+# syscall libseccomp knows is allowed except those below, and anything it does not know (a
+# syscall newer than the library) is refused, as is every other ABI (i386, x32).
+_DENIED = (
+    # new processes and programs, other processes' memory and signals
+    "fork", "vfork", "execve", "execveat", "ptrace", "process_vm_readv", "process_vm_writev",
+    "process_madvise", "process_mrelease", "pidfd_getfd", "pidfd_send_signal", "tkill", "kcmp",
+    # sockets of any family: the channel to the grader is an inherited pipe
+    "socket", "socketpair", "connect", "bind", "listen", "accept", "accept4",
+    # kernel interfaces a submission never needs
+    "io_uring_setup", "io_uring_enter", "io_uring_register", "perf_event_open", "userfaultfd", "bpf",
+    "keyctl", "add_key", "request_key", "mount", "umount2", "pivot_root", "chroot", "unshare", "setns",
+    "mount_setattr", "move_mount", "open_tree", "fsopen", "fsconfig", "fsmount", "fspick",
+    "kexec_load", "kexec_file_load", "init_module", "finit_module", "delete_module", "reboot",
+    "swapon", "swapoff", "syslog", "acct", "quotactl", "quotactl_fd", "name_to_handle_at",
+    "open_by_handle_at", "lookup_dcookie", "fanotify_init", "iopl", "ioperm", "modify_ldt",
+    "personality", "uselib", "vhangup", "settimeofday", "clock_settime", "clock_adjtime", "adjtimex",
+    "sethostname", "setdomainname", "memfd_secret", "setpriority", "sched_setaffinity",
+    "sched_setscheduler", "sched_setparam", "sched_setattr", "ioprio_set", "migrate_pages",
+    "move_pages",
+)
+# allowed only on this process itself (argument 0 is a pid; compared on its low 32 bits)
+_OWN_PID_ONLY = ("kill", "tgkill", "rt_sigqueueinfo", "rt_tgsigqueueinfo", "pidfd_open", "prlimit64")
+_CLONE_THREAD = 0x00010000
 
 
 def _install_seccomp(own_pid):
     """Load the filter (no_new_privs must be set already).  Returns a note or None."""
-    prog = _seccomp_program(os.uname().machine, own_pid)
-    if prog is None:
-        return "seccomp filter not available on %s" % os.uname().machine
-    ctypes, libc = _libc()
+    import ctypes
 
-    class _Filter(ctypes.Structure):
-        _fields_ = [("code", ctypes.c_uint16), ("jt", ctypes.c_uint8), ("jf", ctypes.c_uint8),
-                    ("k", ctypes.c_uint32)]
+    try:
+        lib = ctypes.CDLL("libseccomp.so.2", use_errno=True)
+    except OSError:
+        return "seccomp filter not loaded: libseccomp2 is not installed"
 
-    class _Prog(ctypes.Structure):
-        _fields_ = [("len", ctypes.c_uint16), ("filter", ctypes.POINTER(_Filter))]
+    class Cmp(ctypes.Structure):
+        _fields_ = [("arg", ctypes.c_uint), ("op", ctypes.c_int), ("a", ctypes.c_uint64),
+                    ("b", ctypes.c_uint64)]
 
-    arr = (_Filter * len(prog))(*[_Filter(*ins) for ins in prog])
-    fprog = _Prog(len(prog), arr)
-    PR_SET_SECCOMP, SECCOMP_MODE_FILTER = 22, 2
-    if libc.prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, ctypes.byref(fprog), 0, 0) != 0:
-        return "seccomp filter not loaded (errno %d)" % ctypes.get_errno()
+    lib.seccomp_init.restype = ctypes.c_void_p
+    lib.seccomp_init.argtypes = [ctypes.c_uint32]
+    lib.seccomp_rule_add_array.argtypes = [ctypes.c_void_p, ctypes.c_uint32, ctypes.c_int,
+                                           ctypes.c_uint, ctypes.POINTER(Cmp)]
+    lib.seccomp_syscall_resolve_name.argtypes = [ctypes.c_char_p]
+    lib.seccomp_syscall_resolve_num_arch.argtypes = [ctypes.c_uint32, ctypes.c_int]
+    lib.seccomp_syscall_resolve_num_arch.restype = ctypes.c_void_p
+    lib.seccomp_attr_set.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_uint32]
+    lib.seccomp_load.argtypes = [ctypes.c_void_p]
+    lib.seccomp_release.argtypes = [ctypes.c_void_p]
+    ALLOW, EPERM, ENOSYS = 0x7FFF0000, 0x00050000 | 1, 0x00050000 | 38
+    MASKED_EQ = 7
+    ctx = lib.seccomp_init(EPERM)
+    if not ctx:
+        return "seccomp filter not loaded: seccomp_init failed"
+    try:
+        lib.seccomp_attr_set(ctx, 8, 2)  # SCMP_FLTATR_CTL_OPTIMIZE: a binary tree (libseccomp >= 2.5)
+
+        def add(action, name, *cmps):
+            nr = lib.seccomp_syscall_resolve_name(name.encode())
+            if nr < 0:
+                return 0
+            arr = (Cmp * len(cmps))(*cmps) if cmps else None
+            return lib.seccomp_rule_add_array(ctx, action, nr, len(cmps), arr)
+
+        special = frozenset(_DENIED + _OWN_PID_ONLY + ("clone", "clone3"))
+        for nr in range(0, 1024):
+            ptr = lib.seccomp_syscall_resolve_num_arch(0, nr)
+            if not ptr:
+                continue
+            name = ctypes.string_at(ptr).decode()
+            if name not in special and lib.seccomp_rule_add_array(ctx, ALLOW, nr, 0, None) != 0:
+                return "seccomp filter not loaded: cannot allow %s" % name
+        low32 = 0xFFFFFFFF
+        for name in _OWN_PID_ONLY:
+            add(ALLOW, name, Cmp(0, MASKED_EQ, low32, own_pid & low32))
+        add(ALLOW, "kill", Cmp(0, MASKED_EQ, low32, 0))  # its own process group (a new session)
+        add(ALLOW, "prlimit64", Cmp(0, MASKED_EQ, low32, 0))  # setrlimit/getrlimit on itself
+        add(ALLOW, "clone", Cmp(0, MASKED_EQ, _CLONE_THREAD, _CLONE_THREAD))  # threads only
+        add(ENOSYS, "clone3")  # glibc then falls back to clone for threads
+        if lib.seccomp_load(ctx) != 0:
+            return "seccomp filter not loaded (errno %d)" % ctypes.get_errno()
+    finally:
+        lib.seccomp_release(ctx)
+    return None
+
+
+# --------------------------------------------------------------------------- Landlock
+
+# Landlock's three syscalls (the same numbers on every architecture: the generic table) and
+# its access rights (linux/landlock.h). Written out here because this file must stay stdlib-only.
+_LL_CREATE, _LL_ADD_RULE, _LL_RESTRICT = 444, 445, 446
+_FS_EXECUTE, _FS_WRITE_FILE, _FS_READ_FILE, _FS_READ_DIR = 1 << 0, 1 << 1, 1 << 2, 1 << 3
+_FS_REMOVE_DIR, _FS_REMOVE_FILE, _FS_MAKE_CHAR, _FS_MAKE_DIR = 1 << 4, 1 << 5, 1 << 6, 1 << 7
+_FS_MAKE_REG, _FS_MAKE_SOCK, _FS_MAKE_FIFO, _FS_MAKE_BLOCK = 1 << 8, 1 << 9, 1 << 10, 1 << 11
+_FS_MAKE_SYM, _FS_REFER, _FS_TRUNCATE, _FS_IOCTL_DEV = 1 << 12, 1 << 13, 1 << 14, 1 << 15
+
+
+def _install_landlock(rules):
+    """Restrict this process's file access to the rules (and, by ABI, TCP, sockets, signals).
+
+    Returns a note when it could not; the grader then refuses to go on."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    abi = libc.syscall(_LL_CREATE, None, ctypes.c_size_t(0), ctypes.c_uint32(1))
+    if abi < 1:
+        return "Landlock not available (errno %d)" % ctypes.get_errno()
+    fs_all = (1 << 13) - 1
+    if abi >= 2:
+        fs_all |= _FS_REFER
+    if abi >= 3:
+        fs_all |= _FS_TRUNCATE
+    if abi >= 5:
+        fs_all |= _FS_IOCTL_DEV
+
+    class Attr(ctypes.Structure):
+        _fields_ = [("fs", ctypes.c_uint64), ("net", ctypes.c_uint64), ("scoped", ctypes.c_uint64)]
+
+    class Beneath(ctypes.Structure):
+        _pack_ = 1
+        _fields_ = [("allowed", ctypes.c_uint64), ("fd", ctypes.c_int32)]
+
+    # net: bind and connect TCP (ABI 4); scoped: abstract unix sockets and signals (ABI 6)
+    attr = Attr(fs_all, 3 if abi >= 4 else 0, 3 if abi >= 6 else 0)
+    size = 24 if abi >= 6 else (16 if abi >= 4 else 8)
+    ruleset = libc.syscall(_LL_CREATE, ctypes.byref(attr), ctypes.c_size_t(size), ctypes.c_uint32(0))
+    if ruleset < 0:
+        return "Landlock ruleset not created (errno %d)" % ctypes.get_errno()
+    read_file = _FS_EXECUTE | _FS_READ_FILE
+    read_dir = read_file | _FS_READ_DIR
+    write_file = _FS_WRITE_FILE | (_FS_TRUNCATE if abi >= 3 else 0)
+    write_dir = (read_dir | write_file | _FS_REMOVE_DIR | _FS_REMOVE_FILE | _FS_MAKE_DIR | _FS_MAKE_REG
+                 | _FS_MAKE_SYM | (_FS_REFER if abi >= 2 else 0))
+    wanted = ([(p, read_dir) for p in rules.get("read_dirs", ())]
+              + [(p, read_file) for p in rules.get("read_files", ())]
+              + [(p, _FS_READ_FILE | write_file) for p in rules.get("rw_files", ())]
+              + [(p, write_dir & ~_FS_EXECUTE) for p in rules.get("write_dirs", ())])
+    try:
+        for path, access in wanted:
+            try:
+                fd = os.open(path, os.O_PATH | os.O_CLOEXEC)
+            except OSError:
+                continue
+            try:
+                if libc.syscall(_LL_ADD_RULE, ruleset, 1, ctypes.byref(Beneath(access, fd)),
+                                ctypes.c_uint32(0)) != 0:
+                    return "Landlock rule for %s refused (errno %d)" % (path, ctypes.get_errno())
+            finally:
+                os.close(fd)
+        if libc.syscall(_LL_RESTRICT, ruleset, ctypes.c_uint32(0)) != 0:
+            return "Landlock not enforced (errno %d)" % ctypes.get_errno()
+    finally:
+        os.close(ruleset)
     return None
 
 
@@ -879,6 +908,12 @@ def main():
     os.umask(0o077)
     _apply_rlimits(cfg)
     notes = _drop_privileges(cfg)
+    if cfg.get("landlock"):
+        note = _install_landlock(cfg["landlock"])
+        if note:
+            notes.insert(0, note)
+            conn.send({"status": "started", "uid": os.getuid(), "pid": os.getpid(), "notes": notes})
+            _exit(_BOOTSTRAP_BROKEN)
     if cfg.get("seccomp"):
         note = _install_seccomp(os.getpid())
         if note:

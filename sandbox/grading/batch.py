@@ -26,6 +26,7 @@ from ..progress import Progress
 from .distributed import run_on_dask
 from .grade import GradingError, grade_submission, submission_digest, submission_name
 from .class_report import ClassReport, write_class_report
+from .isolation import SandboxError, boundary_for
 from .report import text_report, write_atomic, write_json
 
 __all__ = [
@@ -96,11 +97,13 @@ def already_graded(out: Path, job: Job) -> bool:
         return False
 
 
-def grade_job(lab_name: int | str | Path, job: Job, hidden_dir: str | None, isolation: str, figures: str | None) -> dict:
+def grade_job(lab_name: int | str | Path, job: Job, hidden_dir: str | None, isolation: str, figures: str | None,
+              trusted: bool = False) -> dict:
     """Grade one job (runs in a worker process). A grader failure becomes a record, not a crash."""
     started = time.perf_counter()
     try:
-        record = grade_submission(lab_name, job.path, hidden_dir=hidden_dir, isolation=isolation, figures_dir=figures)
+        record = grade_submission(lab_name, job.path, hidden_dir=hidden_dir, isolation=isolation, figures_dir=figures,
+                                  trusted=trusted)
     except Exception as exc:  # the batch goes on; the record says why
         lab = load_lab(lab_name)
         record = {"lab": lab.number, "title": lab.title, "submission": job.name, "score": 0.0,
@@ -155,12 +158,16 @@ def write_gradebook(out: Path, jobs: list[Job]) -> Path:
 
 
 def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_dir: str | Path | None = None,
-                isolation: str = "auto", figures: bool = True, backend: str = "local", scheduler: str | None = None,
+                isolation: str = "auto", trusted: bool = False, figures: bool = True, backend: str = "local", scheduler: str | None = None,
                 progress: bool | None = None, on_record: Callable[[dict], None] | None = None) -> BatchResult:
     """Grade every submission in ``folder`` into ``out`` (reports/, figures/, gradebook.csv)."""
     if scheduler is not None and backend != "dask":
         raise GradingError(f"--scheduler {scheduler}: expected only with --backend dask")
     lab = load_lab(lab)
+    try:  # no boundary for untrusted code: refuse the whole batch up front, in one line
+        boundary_for(isolation, trusted=trusted)
+    except SandboxError as exc:
+        raise GradingError(f"--isolation {isolation}: {exc}") from None
     out = Path(out)
     remove_stale_temporaries(out)
     all_jobs = plan_jobs(lab, find_submissions(Path(folder)), hidden_dir)
@@ -188,7 +195,7 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
             on_record(record)
 
     # workers load the lab from its folder: a lab spec outside labs/ is graded as given
-    args = (str(lab.directory), hidden, isolation, figures_dir)
+    args = (str(lab.directory), hidden, isolation, figures_dir, trusted)
     if backend not in ("local", "dask"):
         raise GradingError(f"--backend: expected 'local' or 'dask', got {backend!r}")
     if backend == "dask" and todo:

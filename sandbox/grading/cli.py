@@ -90,7 +90,8 @@ def cmd_grade(args: argparse.Namespace) -> int:
     gradescope_out = gradescope_results_path(args.out) if args.gradescope else None
     try:
         record = grade_submission(args.lab, args.submission, hidden_dir=args.hidden, isolation=args.isolation,
-                                  figures_dir=figures, videos=args.videos, robot=args.robot)
+                                  figures_dir=figures, videos=args.videos, robot=args.robot,
+                                  trusted=args.trusted_code)
     except Exception as exc:
         if gradescope_out is not None:  # Gradescope shows the reason instead of "the autograder failed"
             write_json(gradescope_out, _gradescope_failure(exc, time.perf_counter() - started))
@@ -111,7 +112,8 @@ def cmd_grade_batch(args: argparse.Namespace) -> int:
     if args.scheduler and args.backend != "dask":
         raise GradingError(f"--scheduler {args.scheduler}: only used with --backend dask")
     result = grade_batch(args.lab, args.folder, args.out, jobs=args.jobs, hidden_dir=args.hidden,
-                         isolation=args.isolation, figures=not args.no_figures, backend=args.backend,
+                         isolation=args.isolation, trusted=args.trusted_code, figures=not args.no_figures,
+                         backend=args.backend,
                          scheduler=args.scheduler, progress=None if not args.progress else True)
     print(f"gradebook: {result.gradebook} ({result.graded} graded now, {result.skipped} already graded"
           f"{f', {result.failed} could not be graded (see their reports)' if result.failed else ''})")
@@ -122,12 +124,21 @@ def cmd_grade_batch(args: argparse.Namespace) -> int:
     return 0
 
 
+def _isolation_options(p: argparse.ArgumentParser, isolation_help: str) -> None:
+    p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "landlock", "rlimits"),
+                   help=isolation_help)
+    p.add_argument("--trusted-code", action="store_true",
+                   help="the code is trusted: grade it even where no kernel boundary is available")
+
+
 def register(add) -> None:
     """Add the grading commands to the ``sandbox`` parser (``add(name, func, help)``)."""
     from .. import cli_args as kinds
 
-    isolation_help = ("how to isolate the student's code: bwrap (bubblewrap namespaces), rlimits (resource limits, "
-                      "seccomp and an audit hook) or auto (bwrap when it works) (default: %(default)s)")
+    isolation_help = ("the kernel boundary around the student's code: bwrap (bubblewrap namespaces), landlock "
+                      "(Landlock, seccomp and a uid of its own, where namespaces are not available), rlimits (no "
+                      "boundary on files: only with --trusted-code) or auto (bwrap, else landlock, else refuse) "
+                      "(default: %(default)s)")
     p = add("grade", cmd_grade, "grade a submission in isolation: report, JSON, Gradescope results")
     p.add_argument("lab", type=kinds.LAB, help="lab number, folder name or path (`sandbox lab list`)")
     p.add_argument("submission", nargs="?", type=kinds.SUBMISSION,
@@ -140,7 +151,7 @@ def register(add) -> None:
                    help="a folder of hidden world files and lab specs (not in the repository; labs/README.md)")
     p.add_argument("--robot", type=kinds.ROBOT, metavar="NAME",
                    help="grade every course with this robot, the course fitted to it (scaled up, more time)")
-    p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "rlimits"), help=isolation_help)
+    _isolation_options(p, isolation_help)
     p.add_argument("--figures", type=kinds.OUTPUT_FOLDER, default="renders/grading",
                    help="folder for figures of failed runs (default: %(default)s/SUBMISSION)")
     p.add_argument("--no-figures", action="store_true", help="draw no figures of failed runs")
@@ -157,7 +168,7 @@ def register(add) -> None:
                    help="submissions graded at the same time (default: %(default)s)")
     p.add_argument("--hidden", type=kinds.INPUT_FOLDER,
                    help="a folder of hidden world files and lab specs (not in the repository; labs/README.md)")
-    p.add_argument("--isolation", default="auto", choices=("auto", "bwrap", "rlimits"), help=isolation_help)
+    _isolation_options(p, isolation_help)
     p.add_argument("--no-figures", action="store_true", help="draw no figures of failed runs")
     p.add_argument("--backend", default="local", choices=("local", "dask"),
                    help="local processes, or a Dask cluster (pip install 'sandbox[cluster]') (default: %(default)s)")

@@ -59,10 +59,12 @@ def submission_digest(path: Path) -> str:
 
 def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None = None,
                      isolation: str = "auto", figures_dir: str | Path | None = None,
-                     videos: bool = False, limits: Limits | None = None, robot: str | None = None) -> dict:
+                     videos: bool = False, limits: Limits | None = None, robot: str | None = None,
+                     trusted: bool = False) -> dict:
     """Grade ``submission`` (a .py file or a folder) on every test of ``lab``, hidden ones included.
 
-    Returns the record: lab, title, submission, digest, isolation, score, max_score, tests[]
+    ``trusted=True`` lets the grading run without a kernel boundary when none is available (only
+    for code the instructor trusts). Returns the record: lab, title, submission, digest, isolation, score, max_score, tests[]
     (name, score, max_score, passed, feedback, hint, hidden, figures). Never raises for what the
     student's code does. ``robot``: every course fitted to that robot (:func:`sandbox.labs.fit_lab`).
     """
@@ -78,7 +80,8 @@ def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None 
         lab = with_hidden(lab, hidden_dir)
     name = submission_name(path)
     try:
-        with IsolatedSubmission(path, limits or Limits(), isolation, forbidden=forbidden) as student:
+        with IsolatedSubmission(path, limits or Limits(), isolation, forbidden=forbidden,
+                                trusted=trusted) as student:
             report = run_checks(lab, student, include_hidden=True, robot=robot)
             isolation_used = student.isolation_used
     except SandboxError as exc:
