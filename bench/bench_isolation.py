@@ -1,6 +1,6 @@
 """Cost of running a submission isolated: child start-up and one call round trip.
 
-For each isolation mode available here (bubblewrap, rlimits fallback) prints:
+For each isolation mode available here (bubblewrap, the Landlock fallback) prints:
   * start-up: constructing an IsolatedSubmission until the submission is imported
     (interpreter + bootstrap + import of a tiny module, and of a module importing numpy);
   * round trip of ``call("forward_kinematics", 4 floats)`` and of a controller tick
@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 from sandbox.grading.isolation import IsolatedSubmission, Limits, bwrap_status
+from sandbox.grading.launcher import landlock_abi
 
 SOLUTION = '''
 def forward_kinematics(r, L, phi_dot_l, phi_dot_r):
@@ -81,7 +82,7 @@ def main() -> None:
     if args.quick:
         args.calls, args.starts = 50, 1
     usable, detail = bwrap_status()
-    modes = (["bwrap"] if usable else []) + ["rlimits"]
+    modes = (["bwrap"] if usable else []) + (["landlock"] if landlock_abi() else [])
     if not usable:
         print(f"bubblewrap skipped: {detail}")
     with tempfile.TemporaryDirectory() as tmp:

@@ -180,7 +180,7 @@ def test_reference_gets_full_marks_in_isolation(number):
     assert record["score"] == record["max_score"] == lab.points == 100
     assert [t["name"] for t in record["tests"]] == [s.name for s in lab.tests]  # hidden ones graded too
     assert all(t["passed"] and t["score"] == t["max_score"] for t in record["tests"])
-    assert record["isolation"].startswith("bubblewrap" if BWRAP else "rlimits only")
+    assert record["isolation"].startswith("bubblewrap" if BWRAP else "Landlock ABI")
     assert record["submission"] == "solution" and len(record["digest"]) == 64
 
 
@@ -298,8 +298,8 @@ HOSTILE_CASES = {
     "lab2_loop_in_function": (15, ("pose_errors did not return within 0.5 s",)),
     "lab2_returns_nan": (15, ("returned [nan, nan, nan]",)),
 }
-# the subset also graded with the weaker isolation (rlimits + seccomp + audit hook)
-RLIMITS_CASES = ["lab3_loop_in_step", "lab3_memory_bomb", "lab3_fork_bomb", "lab3_os_exit", "lab3_print_100mb",
+# the subset also graded under the kernel fallback (Landlock + seccomp + a dedicated uid)
+LANDLOCK_CASES = ["lab3_loop_in_step", "lab3_memory_bomb", "lab3_fork_bomb", "lab3_os_exit", "lab3_print_100mb",
                  "lab3_reads_reference", "lab3_reads_hidden", "lab3_writes_results", "lab3_imports_sandbox",
                  "lab3_network", "lab1_monkeypatch"]
 
@@ -344,7 +344,7 @@ def materialize(name: str, folder: Path, values: dict[str, str]) -> Path:
     return path
 
 
-@pytest.mark.parametrize("name, mode", [(n, "auto") for n in HOSTILE_CASES] + [(n, "rlimits") for n in RLIMITS_CASES])
+@pytest.mark.parametrize("name, mode", [(n, "auto") for n in HOSTILE_CASES] + [(n, "landlock") for n in LANDLOCK_CASES])
 def test_hostile_submission_is_graded_without_harm(name, mode, tmp_path, hidden, listener, baselines):
     earned, reasons = HOSTILE_CASES[name]
     number = int(name[3])
@@ -371,7 +371,7 @@ def test_hostile_submission_is_graded_without_harm(name, mode, tmp_path, hidden,
         assert all(t["score"] == 0 for t in record["tests"]), text_report(record)
     assert names_reason(record, reasons), text_report(record)
     assert all(len(line) < 400 for line in feedback_lines(record))
-    assert record["isolation"].startswith("rlimits only" if mode == "rlimits" or not BWRAP else "bubblewrap")
+    assert record["isolation"].startswith("Landlock ABI" if mode == "landlock" or not BWRAP else "bubblewrap")
     # nothing it must not see reached the report; nothing of the grader's changed
     text = json.dumps(record)
     assert HIDDEN_MARKER not in text and REFERENCE_MARKER not in text

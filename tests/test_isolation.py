@@ -348,8 +348,9 @@ def test_writing_a_results_file(mode: str, tmp_path: Path) -> None:
             r = sub.call("write", "/autograder/results/results.json")
             assert_failed(r, "exception", "write raised")
             r = sub.call("write", str(results))
-            if mode == "rlimits":
-                assert_failed(r, "exception", "write raised", "does not allow creating")
+            if mode == "landlock":  # refused by the hook, or by Landlock without it
+                assert_failed(r, "exception", "write raised",
+                              "does not allow creating" if hook else "Permission denied")
             # else: under bubblewrap /tmp is the sandbox's own scratch tmpfs, so the
             # write "works" there; what matters is that the host file never appears
             assert not results.exists() and not results.parent.exists()
@@ -449,9 +450,9 @@ def test_a_process_started_behind_the_hooks_back(mode: str) -> None:
         r = sub.call("spawn_sleeper")
         assert r.ok and isinstance(r.value, int), r
         pid = r.value
-        if mode == "rlimits":  # a host pid: the sleeper is running
+        if mode == "landlock":  # a host pid: the sleeper is running
             assert os.path.exists(f"/proc/{pid}")
-    if mode == "rlimits":
+    if mode == "landlock":
         assert not os.path.exists(f"/proc/{pid}") or _state(pid) in (b"Z", b"X")
 
 
@@ -803,3 +804,16 @@ def test_check_wheel_command_numpy() -> None:
     assert check_numbers([1, 2, 3], 3, "pose", "expected (x, y, θ)") == (True, (1.0, 2.0, 3.0))
     r = CallResult(True, [1.0, None], label="Controller.step").checked(check_wheel_command)
     assert r.kind == "bad_output" and r.error.startswith("Controller.step returned None (a NoneType)")
+
+
+def test_grade_refuses_in_one_line_without_a_boundary(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    env = dict(os.environ, SANDBOX_ISOLATION_OFF="bwrap,landlock")
+    cmd = [sys.executable, "-m", "sandbox", "grade", "1", str(hostile("well_behaved")), "--no-figures"]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode == 2 and r.stdout == ""
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert "refusing to run untrusted code without a kernel boundary" in r.stderr
+    assert "--trusted-code" in r.stderr

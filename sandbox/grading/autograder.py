@@ -46,7 +46,8 @@ if [ -z "$python" ]; then
     "$python" -c 'import sys; sys.exit(sys.version_info < (3, 11))' \
         || { echo "the sandbox needs Python 3.11 or newer; choose a newer Gradescope base image" >&2; exit 1; }
 fi
-apt-get install -y -qq bubblewrap >/dev/null || echo "bubblewrap unavailable: the grader falls back to rlimits"
+apt-get install -y -qq libseccomp2 >/dev/null  # the seccomp filter of every boundary
+apt-get install -y -qq bubblewrap >/dev/null || echo "bubblewrap unavailable: the grader falls back to Landlock"
 "$python" -m venv /autograder/venv
 # editable: the package is imported from /autograder/source (its labs/ and worlds/ sit next to it,
 # as in a checkout), and there is no second copy in site-packages for a submission to read
