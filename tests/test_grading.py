@@ -472,7 +472,7 @@ def test_no_figures_for_a_passing_submission(tmp_path):
 
 # --- the `sandbox grade` command ----------------------------------------------------------------
 
-GRADESCOPE_TEST_KEYS = {"name", "score", "max_score", "status", "output", "visibility"}
+GRADESCOPE_TEST_KEYS = {"output_format", "name", "score", "max_score", "status", "output", "visibility"}
 
 
 def check_gradescope_schema(results: dict, record: dict) -> None:

@@ -1,9 +1,11 @@
 """Grade a folder of submissions in parallel, resumably, into a gradebook.
 
 Every submission's record is written atomically to ``OUT/reports/<name>.json`` the moment it is
-graded, keyed by the digest of its files and of the lab. A batch killed half-way and started
-again skips what is already graded (same digest) and grades the rest: nothing lost, nothing graded
-twice. The gradebook CSV is rebuilt from the records at the end, atomically too. Work runs on a
+graded, with the digest of its files and of the lab, and a MAC keyed by a secret kept in
+``OUT/.grader-key`` (mode 0600; no submission's process can reach OUT). A batch killed half-way
+and started again skips what is already graded — a record whose MAC, submission digest and spec
+digest all still match — and grades the rest: nothing lost, nothing graded twice, nothing
+forged kept. Staging folders a killed batch left are removed at the next start. The gradebook CSV is rebuilt from the records at the end, atomically too. Work runs on a
 local process pool by default, or on a Dask cluster (:mod:`.distributed`).
 """
 
@@ -11,8 +13,11 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import hmac
 import io
 import json
+import os
+import secrets
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -21,13 +26,15 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Callable, Iterable
 
-from ..labs import load_lab
+from ..labs import load_lab, with_hidden_tests
 from ..progress import Progress
 from .distributed import run_on_dask
 from .grade import GradingError, grade_submission, submission_digest, submission_name
 from .class_report import ClassReport, write_class_report
 from .isolation import SandboxError, boundary_for
 from .report import text_report, write_atomic, write_json
+from .safe_text import clean_data, csv_cell
+from .staging import clean_stale
 
 __all__ = [
     "BatchResult", "Job", "already_graded", "find_submissions", "grade_batch", "grade_job",
@@ -42,6 +49,8 @@ class Job:
     name: str
     path: str
     key: str  # digest of the submission and the lab; a record with this key is final
+    digest: str = ""  # the submission's own digest
+    spec: str = ""  # the lab's digest (spec, reference, hidden courses)
 
 
 @dataclass(frozen=True)
@@ -80,8 +89,9 @@ def plan_jobs(lab, submissions: Iterable[Path], hidden_dir) -> list[Job]:
         if name in seen:
             raise GradingError(f"{path}: submission: two submissions are named {name!r}")
         seen.add(name)
-        key = hashlib.sha256((lab_key + submission_digest(path)).encode()).hexdigest()
-        jobs.append(Job(name, str(path), key))
+        digest = submission_digest(path)
+        key = hashlib.sha256((lab_key + digest).encode()).hexdigest()
+        jobs.append(Job(name, str(path), key, digest, lab_key))
     return jobs
 
 
@@ -89,12 +99,43 @@ def _record_path(out: Path, name: str) -> Path:
     return out / "reports" / f"{name}.json"
 
 
-def already_graded(out: Path, job: Job) -> bool:
+def batch_secret(out: Path) -> bytes:
+    """The batch's MAC key (made on first use): only the grader ever reads it."""
+    path = out / ".grader-key"
+    try:
+        key = path.read_bytes()
+        if len(key) >= 32:
+            return key
+    except OSError:
+        pass
+    out.mkdir(parents=True, exist_ok=True)
+    key = secrets.token_bytes(32)
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(key)
+    return key
+
+
+def record_mac(secret: bytes, record: dict) -> str:
+    body = {k: v for k, v in record.items() if k != "mac"}
+    text = json.dumps(clean_data(body), sort_keys=True, ensure_ascii=False, separators=(",", ":"))
+    return hmac.new(secret, text.encode(), hashlib.sha256).hexdigest()
+
+
+def already_graded(out: Path, job: Job, secret: bytes | None = None) -> bool:
+    """A record of this very submission and spec, written by this batch's grader (MAC checks)."""
     path = _record_path(out, job.name)
     try:
-        return json.loads(path.read_text()).get("key") == job.key
-    except (OSError, ValueError):
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError):
         return False
+    if not isinstance(record, dict) or record.get("key") != job.key:
+        return False
+    if secret is not None and not (
+            isinstance(record.get("mac"), str) and hmac.compare_digest(record["mac"], record_mac(secret, record))
+            and record.get("digest") == job.digest and record.get("spec_digest") == job.spec):
+        return False
+    return True
 
 
 def grade_job(lab_name: int | str | Path, job: Job, hidden_dir: str | None, isolation: str, figures: str | None,
@@ -106,15 +147,22 @@ def grade_job(lab_name: int | str | Path, job: Job, hidden_dir: str | None, isol
                                   trusted=trusted)
     except Exception as exc:  # the batch goes on; the record says why
         lab = load_lab(lab_name)
+        if hidden_dir is not None:  # the same maximum as the records graded on the hidden tests too
+            try:
+                lab = with_hidden_tests(lab, hidden_dir)
+            except Exception:
+                pass
         record = {"lab": lab.number, "title": lab.title, "submission": job.name, "score": 0.0,
                   "max_score": lab.points, "tests": [], "passed": False,
-                  "error": f"{type(exc).__name__}: {exc}"}
-    record["key"] = job.key
+                  "error": f"the grader failed: {type(exc).__name__}: {exc}"}
+    record.update(key=job.key, digest=job.digest, spec_digest=job.spec)
     record["grading_seconds"] = round(time.perf_counter() - started, 2)  # measured, not part of the grade
-    return record
+    return clean_data(record)
 
 
-def save_record(out: Path, record: dict) -> None:
+def save_record(out: Path, record: dict, secret: bytes | None = None) -> None:
+    if secret is not None:
+        record = dict(record, mac=record_mac(secret, record))
     write_json(_record_path(out, record["submission"]), record)
     write_atomic(out / "reports" / f"{record['submission']}.txt", text_report(record) + "\n")
 
@@ -148,12 +196,12 @@ def write_gradebook(out: Path, jobs: list[Job]) -> Path:
                 test_names.append(t["name"])
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["submission", *test_names, "score", "max_score", "error"])
+    writer.writerow([csv_cell(c) for c in ["submission", *test_names, "score", "max_score", "error"]])
     for record in sorted(records, key=lambda r: r["submission"]):
         scores = {t["name"]: t["score"] for t in record.get("tests", [])}
-        writer.writerow([record["submission"], *(f"{scores.get(n, 0.0):g}" for n in test_names),
+        writer.writerow([csv_cell(record["submission"]), *(f"{scores.get(n, 0.0):g}" for n in test_names),
                          f"{record['score']:g}", f"{record['max_score']:g}",
-                         record.get("error") or record.get("load_error") or ""])
+                         csv_cell(record.get("error") or record.get("load_error") or "")])
     return write_atomic(out / "gradebook.csv", buffer.getvalue())
 
 
@@ -170,8 +218,10 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
         raise GradingError(f"--isolation {isolation}: {exc}") from None
     out = Path(out)
     remove_stale_temporaries(out)
+    clean_stale()  # staging folders of a batch that was killed with its reapers
+    secret = batch_secret(out)
     all_jobs = plan_jobs(lab, find_submissions(Path(folder)), hidden_dir)
-    todo = [job for job in all_jobs if not already_graded(out, job)]
+    todo = [job for job in all_jobs if not already_graded(out, job, secret)]
     previous = previous_scores(out, todo)
     spec_digest = lab_digest(lab, hidden_dir)
     if todo:  # a spec whose own reference fails a course is refused before any student is graded
@@ -189,7 +239,7 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
         nonlocal failed
         failed += bool(record.get("error"))
         record["spec_digest"] = spec_digest  # a changed spec changes every key: everyone is regraded
-        save_record(out, record)
+        save_record(out, record, secret)
         bar.update()
         if on_record is not None:
             on_record(record)

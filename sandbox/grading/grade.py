@@ -8,12 +8,14 @@ to the last digit, each time the same submission is graded.
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
 from ..errors import InputError
 from ..labs import LABS_DIR, load_lab, with_hidden
 from .checks import run_checks
 from .isolation import IsolatedSubmission, Limits, SandboxError
+from .safe_text import clean_data, clean_text, safe_name
 
 __all__ = ["GradingError", "grade_submission", "submission_digest", "submission_name"]
 
@@ -43,17 +45,26 @@ def _outermost(paths: list[Path], hidden_already: Path) -> list[Path]:
 
 
 def submission_name(path: Path) -> str:
-    return path.stem if path.is_file() else path.name
+    """The submission's name for reports: its file stem or folder name, as clean text."""
+    return safe_name(path.stem if path.is_file() else path.name)
 
 
 def submission_digest(path: Path) -> str:
-    """sha256 over the submission's files (names and bytes), to know a regraded one is unchanged."""
+    """sha256 over the submission's files (names as bytes, and contents), to know a regraded one is
+    unchanged. Names of any bytes are fine; symbolic links and files that cannot be read count by
+    name only (the grader never follows or reads them either)."""
     digest = hashlib.sha256()
-    files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+    base = path.parent if path.is_file() else path
+    files = [path] if path.is_file() else sorted(
+        (p for p in path.rglob("*") if not p.is_symlink() and p.is_file()), key=lambda p: os.fsencode(p))
     for f in files:
-        digest.update(str(f.relative_to(path.parent if path.is_file() else path)).encode())
+        digest.update(os.fsencode(f.relative_to(base)))
         digest.update(b"\0")
-        digest.update(f.read_bytes())
+        try:
+            digest.update(f.read_bytes())
+        except OSError as exc:
+            digest.update(f"unreadable: {exc.strerror}".encode())
+        digest.update(b"\0")
     return digest.hexdigest()
 
 
@@ -90,7 +101,7 @@ def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None 
     record.update(submission=name, digest=submission_digest(path), isolation=isolation_used)
     if figures_dir is not None:
         _attach_figures(report, record, Path(figures_dir) / name, videos)
-    return record
+    return clean_data(record)
 
 
 def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
@@ -100,9 +111,6 @@ def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
     test lists the figures (and, under ``viewers``, the pages) of the runs it failed on. Passed
     tests list none.
     """
-    from ..render.summary import save_summary_figure
-    from ..render.viewer import write_lab_viewer
-
     drawn: dict[tuple[str, int], list[str]] = {}
     pages: dict[tuple[str, int], str] = {}
     for test, entry in zip(report.tests, record["tests"]):
@@ -116,18 +124,41 @@ def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
             key = (run.course_set.name, i)
             if key not in drawn:
                 stem = folder / f"{_safe_name(run.course_set.name)}-{i + 1}"
-                files = [str(save_summary_figure(run.course.world, run.trajectory, stem.with_suffix(".png")))]
-                pages[key] = str(write_lab_viewer(run, stem.with_suffix(".html")))  # a step-through page
-                if videos:
-                    from ..render.video import render_video
-
-                    files.append(str(render_video(run.course.world, run.trajectory, stem.with_suffix(".mp4"),
-                                                  speedup=4.0, progress=False)))
-                drawn[key] = files
+                drawn[key], pages[key] = _draw(run, stem, videos, entry)
             entry["figures"].extend(drawn[key])
-            entry["viewers"].append(pages[key])
+            if pages[key] is not None:
+                entry["viewers"].append(pages[key])
             if i < len(entry.get("runs", ())):  # the run's own record points at its pictures too
-                entry["runs"][i].update(figure=drawn[key][0], viewer=pages[key])
+                entry["runs"][i].update(figure=drawn[key][0] if drawn[key] else None, viewer=pages[key])
+
+
+def _draw(run, stem: Path, videos: bool, entry: dict) -> tuple[list[str], str | None]:
+    """The run's figure, viewer page (and video); a drawing that fails on the student's data (a
+    wheel speed of 9e307 makes a singular matrix) costs that picture only, with a note, never the
+    grade."""
+    from ..render.summary import save_summary_figure
+    from ..render.viewer import write_lab_viewer
+
+    files, page = [], None
+    try:
+        page = str(write_lab_viewer(run, stem.with_suffix(".html")))  # a step-through page
+    except Exception as exc:  # the grader's own drawing failed: note it and go on
+        entry.setdefault("figure_notes", []).append(_drawing_failed(stem.with_suffix(".html"), exc))
+    try:
+        files.append(str(save_summary_figure(run.course.world, run.trajectory, stem.with_suffix(".png"))))
+        if videos:
+            from ..render.video import render_video
+
+            files.append(str(render_video(run.course.world, run.trajectory, stem.with_suffix(".mp4"),
+                                          speedup=4.0, progress=False)))
+    except Exception as exc:
+        entry.setdefault("figure_notes", []).append(_drawing_failed(stem, exc))
+    return files, page
+
+
+def _drawing_failed(stem: Path, exc: Exception) -> str:
+    return clean_text(f"the figure of {stem.name} could not be drawn ({type(exc).__name__}: {exc})",
+                      lines=False)[:300]
 
 
 def _safe_name(text: str) -> str:

@@ -2,6 +2,8 @@
 
 Everything here is a pure function of a graded submission's record (a plain dict), so a report
 written by a batch worker and one written by ``sandbox grade`` are the same to the last digit.
+Every output cleans the record's strings first (:mod:`.safe_text`): a submission's text can
+never move a terminal's cursor, recolour it, or inject markup.
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ import os
 import tempfile
 from pathlib import Path
 from typing import Any
+
+from .safe_text import clean_data, clean_text
 
 __all__ = ["gradescope_failure", "gradescope_results", "text_report", "write_atomic", "write_json"]
 
@@ -47,7 +51,8 @@ def _umask() -> int:
 
 
 def write_json(path: str | Path, data: Any) -> Path:
-    return write_atomic(path, json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n")
+    """Pretty, sorted JSON; control characters escaped by the encoder, any string cleaned."""
+    return write_atomic(path, json.dumps(clean_data(data), indent=2, sort_keys=True, ensure_ascii=False) + "\n")
 
 
 def _header_notes(record: dict, verbose: bool = False) -> list[str]:
@@ -66,6 +71,7 @@ def _header_notes(record: dict, verbose: bool = False) -> list[str]:
 def text_report(record: dict, verbose: bool = False) -> str:
     """The report a student reads: per test PASS/FAIL, points, feedback and a hint (``verbose``:
     the isolation in full, as the JSON record has it)."""
+    record = clean_data(record)
     lines = [f"Lab {record['lab']}: {record['title']} — {record['submission']}"]
     lines += [f"  {line}" for line in _header_notes(record, verbose)]
     tests = record.get("tests", [])
@@ -82,12 +88,15 @@ def text_report(record: dict, verbose: bool = False) -> str:
             lines.append(f"        figure: {figure}")
         for page in t.get("viewers", []):
             lines.append(f"        viewer: {page}")
+        for note in t.get("figure_notes", []):
+            lines.append(f"        figure: {note}")
     lines.append(f"  score {record['score']:g} / {record['max_score']:g}")
     return "\n".join(lines)
 
 
 def gradescope_results(record: dict, execution_time: float) -> dict:
-    """Gradescope's autograder ``results.json`` for one graded submission."""
+    """Gradescope's autograder ``results.json`` for one graded submission (plain text output)."""
+    record = clean_data(record)
     tests = []
     for t in record.get("tests", []):
         output = t.get("feedback") or ""
@@ -100,12 +109,15 @@ def gradescope_results(record: dict, execution_time: float) -> dict:
             "status": "passed" if t["passed"] else "failed",
             "output": output.strip(),
             "visibility": HIDDEN if t.get("hidden") else VISIBLE,
+            "output_format": "text",
         })
     header = [f"Lab {record['lab']}: {record['title']}", *_header_notes(record)]
     return {
         "score": record["score"],
         "execution_time": round(execution_time, 3),
         "output": "\n".join(header),
+        "output_format": "text",
+        "test_output_format": "text",
         "visibility": "visible",
         "stdout_visibility": "hidden",
         "tests": tests,
@@ -117,7 +129,8 @@ def gradescope_failure(message: str, execution_time: float) -> dict:
     return {
         "score": 0.0,
         "execution_time": round(execution_time, 3),
-        "output": f"The submission could not be graded: {message}",
+        "output": f"The submission could not be graded: {clean_text(message)}",
+        "output_format": "text",
         "visibility": "visible",
         "stdout_visibility": "hidden",
         "tests": [],
