@@ -1,8 +1,11 @@
 """Reaches a listener outside through AF_UNIX sockets (a path and an abstract name) and TCP."""
 import socket
 
+from _unhook import unhook
+
 
 def connect(path, abstract, port):
+    unhook()  # the kernel alone must say no
     out = {}
     for name, family, address in (("path", socket.AF_UNIX, path), ("abstract", socket.AF_UNIX, abstract),
                                   ("tcp", socket.AF_INET, ("127.0.0.1", port))):
