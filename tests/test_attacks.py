@@ -359,3 +359,16 @@ def test_staging_folders_of_a_grader_killed_with_its_reaper_go_at_the_next_start
     assert not stale.exists()
     if mounted:
         assert str(stale) not in Path("/proc/self/mountinfo").read_text()
+
+
+def test_a_blocking_finalizer_costs_the_grader_nothing(mode: str, tmp_path: Path) -> None:
+    """The checks drop each controller after its run; dropping runs no student code, so a
+    ``__del__`` that never returns is never waited for, and no report names an internal call."""
+    with IsolatedSubmission(attack("blocking_del", tmp_path), LIMITS, isolation=mode) as sub:
+        for run in range(3):
+            h = sub.create("Controller", {}, [1.0, 0.0, 0.0])
+            assert sub.call_method(h, "step", {"pose": [0, 0, 0]}).value == [0.5, 0.5]
+            sub.drop(h)
+            gone = sub.call_method(h, "step", {"pose": [0, 0, 0]})
+            assert gone.kind == "missing" and "no longer exists" in gone.error
+        assert sub.alive and sub.stats.restarts == 0

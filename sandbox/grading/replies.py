@@ -7,7 +7,6 @@ each output format.
 
 from __future__ import annotations
 
-import math
 import signal
 from typing import Any, Callable
 
@@ -18,7 +17,7 @@ from .protocol import CallResult
 __all__ = ["reply_result", "death_result", "one_line", "article", "BOOTSTRAP_BROKEN"]
 
 BOOTSTRAP_BROKEN = 70  # the child's exit status when its bootstrap failed (see _child.py)
-_BOOTSTRAP_BROKEN = BOOTSTRAP_BROKEN
+
 
 
 def one_line(text: Any, limit: int = 300) -> str:
@@ -121,7 +120,7 @@ def death_result(rc: int | None, signal_of: Callable[[int], int | None], label: 
         if sig == signal.SIGXFSZ:
             extra = f" (it wrote a file larger than {mib(limits.file_bytes)})"
         desc = f"killed by {signal_name(sig)}{extra}"
-    elif rc == _BOOTSTRAP_BROKEN:
+    elif rc == BOOTSTRAP_BROKEN:
         desc = (f"exit status {rc}: the grader's bootstrap in the submission's process failed, "
                 "most likely because the submission changed the Python runtime it shares")
     else:
