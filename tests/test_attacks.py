@@ -224,7 +224,7 @@ def test_file_names_of_any_bytes_are_graded(tmp_path: Path) -> None:
     assert submission_digest(folder) == record["digest"]
     run = subprocess.run([sys.executable, "-m", "sandbox", "grade", "1", os.fsencode(folder), "--no-figures"],
                          capture_output=True, cwd=tmp_path)
-    assert run.returncode == 0 and b"Traceback" not in run.stderr
+    assert run.returncode == 1 and run.stderr == b""  # graded: not full marks (the exit contract)
     assert b"\x1b" not in run.stdout and b"caf\\xe9\\x1b[31m-" in run.stdout
 
 

@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
+from ..contracts import one_line
 from .launcher import Launcher, LaunchError, boundaries_off, next_sandbox_uid
 from .limits import Limits, mib
 from .proctable import wait_until_gone
@@ -38,11 +39,6 @@ def _version(bwrap: str) -> str:
         return out.strip().split()[-1] if out.strip() else "?"
     except (OSError, subprocess.SubprocessError):
         return "?"
-
-
-def _one_line(text: str, limit: int) -> str:
-    s = " ".join(text.split())
-    return s if len(s) <= limit else s[: limit - 1] + "…"
 
 
 def bwrap_status(python: str | os.PathLike[str] | None = None) -> tuple[bool, str]:
@@ -73,7 +69,7 @@ def bwrap_status(python: str | os.PathLike[str] | None = None) -> tuple[bool, st
             if r.returncode == 0:
                 res = (True, f"bubblewrap {_version(bwrap)}")
             else:
-                res = (False, f"bubblewrap failed here ({_one_line(r.stderr or r.stdout, 200) or r.returncode})")
+                res = (False, f"bubblewrap failed here ({one_line(r.stderr or r.stdout, 200) or r.returncode})")
         except (OSError, subprocess.SubprocessError) as e:
             res = (False, f"bubblewrap failed here ({e})")
         finally:

@@ -21,6 +21,7 @@ from typing import Iterable, Mapping, Sequence
 
 from .protocol import one_line
 from .report import write_atomic, write_json
+from .safe_text import csv_cell
 
 __all__ = [
     "ClassReport", "ClassSummary", "MistakeCount", "NAMES_SHOWN", "SLOWEST", "ScoreChange", "TestRate",
@@ -177,8 +178,7 @@ def class_report_text(summary: ClassSummary, changes: Sequence[ScoreChange] = ()
 
 def _cell(text: str) -> str:
     """A CSV cell a spreadsheet will not run: a leading = + - @ (a formula) is quoted with '."""
-    text = one_line(text, 120)
-    return "'" + text if text[:1] in ("=", "+", "-", "@", "\t", "\r") else text
+    return csv_cell(one_line(text, 120))
 
 
 def lms_gradebook(records: Sequence[Mapping]) -> str:

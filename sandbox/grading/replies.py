@@ -10,19 +10,15 @@ from __future__ import annotations
 import signal
 from typing import Any, Callable
 
+from ..contracts import one_line
 from .limits import Limits, mib, secs
 from .proctable import signal_name
 from .protocol import CallResult
 
-__all__ = ["reply_result", "death_result", "one_line", "article", "BOOTSTRAP_BROKEN"]
+__all__ = ["reply_result", "death_result", "article", "BOOTSTRAP_BROKEN"]
 
 BOOTSTRAP_BROKEN = 70  # the child's exit status when its bootstrap failed (see _child.py)
 
-
-
-def one_line(text: Any, limit: int = 300) -> str:
-    s = " ".join(str(text).split())
-    return s if len(s) <= limit else s[: limit - 1] + "…"
 
 
 def article(word: str) -> str:
