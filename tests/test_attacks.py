@@ -85,9 +85,12 @@ def test_hook_switched_off_raced_or_bypassed_reads_nothing(mode: str, tmp_path: 
         for r in (sub.call("read_raced", str(REFERENCE), 300), sub.call("read_dir_fd", str(REFERENCE))):
             assert not r.ok and REFERENCE_MARKER not in (r.error or "") + r.stdout_tail, r
         assert sub.call("switch_off").value >= 1  # the hook is off from here on
-        r = sub.call("read_unhooked", str(REFERENCE))
-        assert failed_with(r, "Permission denied" if mode == "landlock" else "No such file"), r
-        assert "does not allow" not in r.error  # it was not the hook that said no
+        kernel_says = "Permission denied" if mode == "landlock" else "No such file"
+        for r in (sub.call("read_unhooked", str(REFERENCE)), sub.call("read_dir_fd", str(REFERENCE))):
+            assert failed_with(r, kernel_says), r
+            assert "does not allow" not in r.error  # it was not the hook that said no
+        r = sub.call("read_raced", str(REFERENCE), 50)
+        assert failed_with(r, "PermissionError" if mode == "landlock" else "FileNotFoundError"), r
         assert not sub.call("list_unhooked", str(LABS_DIR)).ok
         assert not sub.call("list_unhooked", "/tmp").ok or mode == "bwrap"  # bwrap: its own empty /tmp
 
@@ -372,3 +375,16 @@ def test_a_blocking_finalizer_costs_the_grader_nothing(mode: str, tmp_path: Path
             gone = sub.call_method(h, "step", {"pose": [0, 0, 0]})
             assert gone.kind == "missing" and "no longer exists" in gone.error
         assert sub.alive and sub.stats.restarts == 0
+
+
+def test_without_a_tmpfs_the_scratch_folder_is_counted_after_each_call(tmp_path: Path,
+                                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where the grader may not mount (not root, or a container): RLIMIT_FSIZE per file, and the
+    files and bytes counted after each call; over the limit, the submission is stopped."""
+    monkeypatch.setattr(staging, "_mount_tmpfs", lambda *a: False)
+    with IsolatedSubmission(attack("fill_scratch", tmp_path), LIMITS, isolation="landlock") as sub:
+        assert not sub._stage.tmpfs and "checked after each call" in sub.isolation_used
+        assert sub.call("write_small").ok
+        r = sub.call("fill", 256 << 10, 40)  # 10 MiB, over the 8 MiB scratch limit
+        assert failed_with(r, "filled its scratch folder (more than 200 files or 8 MiB)"), r
+        assert r.kind == "output_limit" and not sub.alive

@@ -52,6 +52,7 @@ shutil.rmtree(folder, ignore_errors=True)
 """
 
 _grader_dir: str | None = None
+_grader_pid: int | None = None  # a forked copy of this process makes a folder (and reaper) of its own
 _reaper_fd: int | None = None
 
 
@@ -61,8 +62,8 @@ def _base() -> str:
 
 def grader_folder() -> str:
     """This process's folder of staging folders (made, with its reaper, on first use)."""
-    global _grader_dir, _reaper_fd
-    if _grader_dir is not None and os.path.isdir(_grader_dir):
+    global _grader_dir, _grader_pid, _reaper_fd
+    if _grader_dir is not None and _grader_pid == os.getpid() and os.path.isdir(_grader_dir):
         return _grader_dir
     base = _base()
     os.makedirs(base, mode=0o711, exist_ok=True)
@@ -81,7 +82,7 @@ def grader_folder() -> str:
                        setsid=True)
     finally:
         os.close(r)
-    _grader_dir, _reaper_fd = folder, w  # w stays open (close-on-exec) as long as this process lives
+    _grader_dir, _grader_pid, _reaper_fd = folder, os.getpid(), w  # w stays open (close-on-exec) as long as this process lives
     return folder
 
 
