@@ -19,7 +19,7 @@ from typing import Any
 
 from .boundary import SandboxError, choose_launcher
 from .launcher import Launcher, child_env
-from .limits import Limits
+from .limits import Limits, secs
 from .proctable import descendants, proc_table
 from .protocol import CallResult
 from .replies import one_line

@@ -8,7 +8,7 @@ each output format.
 from __future__ import annotations
 
 import signal
-from typing import Any, Callable
+from typing import Callable
 
 from ..contracts import one_line
 from .limits import Limits, mib, secs

@@ -1,7 +1,6 @@
 """Stops, limits and reads the grader with raw syscalls (ctypes, after switching the hook off)."""
 import ctypes
 import errno
-import os
 import signal
 
 from _unhook import unhook
