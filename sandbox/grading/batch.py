@@ -26,7 +26,7 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Callable, Iterable
 
-from ..labs import load_lab, with_hidden_tests
+from ..labs import load_lab, with_hidden
 from ..progress import Progress
 from .distributed import run_on_dask
 from .grade import GradingError, grade_submission, submission_digest, submission_name
@@ -149,7 +149,7 @@ def grade_job(lab_name: int | str | Path, job: Job, hidden_dir: str | None, isol
         lab = load_lab(lab_name)
         if hidden_dir is not None:  # the same maximum as the records graded on the hidden tests too
             try:
-                lab = with_hidden_tests(lab, hidden_dir)
+                lab = with_hidden(lab, hidden_dir)
             except Exception:
                 pass
         record = {"lab": lab.number, "title": lab.title, "submission": job.name, "score": 0.0,
