@@ -51,7 +51,8 @@ def register(add: Callable[[str, Callable[[argparse.Namespace], int], str], argp
                    help="pause after every control tick (lab 4: every waypoint) until Enter; "
                         "a number skips that many, c runs to the end, q quits; end of input runs to the end")
     p.add_argument("--save", metavar="FILE", type=kinds.output_file(".npz"), help="write the trajectory to this .npz file")
-    p.add_argument("--view", nargs="?", const="", metavar="FILE", type=kinds.output_file(".html"),
+    # const=True, not "": argparse runs `type` on a str const, and "" is no .html file
+    p.add_argument("--view", nargs="?", const=True, metavar="FILE", type=kinds.output_file(".html"),
                    help="write a step-through viewer page (.html; default renders/labN-SOLUTION.html)")
     p.add_argument("--open", action="store_true", help="open the viewer page in the default browser (implies --view)")
     p.set_defaults(lab_func=_cmd_run)
@@ -249,8 +250,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .labs import LabError, load_lab, run_lab_course
 
     lab = load_lab(args.lab)
-    if args.view and Path(args.view).suffix.lower() != ".html":
-        raise LabError(f"--view {args.view}: expected a .html file")
+    view_file = args.view if isinstance(args.view, str) else None  # bare --view: the default page
+    if view_file and Path(view_file).suffix.lower() != ".html":
+        raise LabError(f"--view {view_file}: expected a .html file")
     solution = args.solution
     name = solution or f"the reference solution ({lab.solution_path.relative_to(lab.directory.parent.parent) if lab.directory.parent.parent in lab.solution_path.parents else lab.solution_path})"
     on_tick = None
@@ -274,7 +276,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .cli_args import ascii_name
 
         stem = ascii_name(Path(solution).stem) if solution else "reference"
-        page = write_lab_viewer(run, args.view or f"renders/lab{lab.number}-{stem}.html",
+        page = write_lab_viewer(run, view_file or f"renders/lab{lab.number}-{stem}.html",
                                 title=f"lab {lab.number} · {run.course.world.name} · {stem}")
         print(f"viewer: {page}")
         if args.open and not open_in_browser(page):

@@ -115,6 +115,14 @@ def test_lab_run_view_shows_the_students_functions(tmp_path, capsys):
     assert "expected a .html file" in capsys.readouterr().err
 
 
+def test_lab_run_bare_view_writes_the_default_page(tmp_path, monkeypatch, capsys):
+    """`lab run N --view` with no file (as the READMEs show it) writes renders/labN-reference.html."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["lab", "run", "1", "--view"]) == 0
+    assert "viewer: renders/lab1-reference.html" in capsys.readouterr().out
+    assert _page_data((tmp_path / "renders" / "lab1-reference.html").read_text(encoding="utf-8"))["run"]["t"]
+
+
 def test_the_same_run_gives_the_same_page(goal_run, tmp_path):
     world, trajectory = goal_run
     first = write_viewer(trajectory, tmp_path / "a.html", world=world).read_bytes()
