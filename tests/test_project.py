@@ -85,3 +85,13 @@ def test_the_public_api_resolves():
         assert exported, f"{path.relative_to(ROOT)} has no __all__"
         missing = [name for name in exported if not hasattr(module, name)]
         assert not missing, f"{path.relative_to(ROOT)}: __all__ names what it lacks: {missing}"
+
+
+def test_the_world_format_example_in_worlds_readme_loads():
+    """The example a newcomer copies from worlds/README.md is a valid world file."""
+    from sandbox.world import parse_world
+
+    text = (ROOT / "worlds" / "README.md").read_text()
+    example = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    world = parse_world(example, source="worlds/README.md")
+    assert world.name == "doorway" and len(world.obstacles) == 1 and len(world.waypoints) == 1
