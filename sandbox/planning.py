@@ -264,6 +264,40 @@ def obstacle_predicate(obstacle: Obstacle, radius: float) -> Callable[[float, fl
     return _polygon_blocks(tuple(obstacle.vertices), radius)
 
 
+# --- obstacles as arrays -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class _ObstacleTable:
+    """The obstacles of a world as arrays, for vectorised pruning: extents (N×4 [m]) and the discs."""
+
+    obstacles: tuple[Obstacle, ...]
+    extents: np.ndarray  # N×4 (xmin, ymin, xmax, ymax) [m]
+    is_circle: np.ndarray  # N bool
+    centers: np.ndarray  # N×2 [m] (discs' centres; unused for polygons)
+    radii: np.ndarray  # N [m] (discs' radii; 0 for polygons)
+
+
+@functools.lru_cache(maxsize=16)
+def _obstacle_table(world: World, include_movable: bool) -> _ObstacleTable:
+    obstacles = tuple(o for o in world.obstacles if include_movable or not o.movable)
+    return _ObstacleTable(
+        obstacles=obstacles,
+        extents=np.array([o.extent() for o in obstacles], dtype=float).reshape(-1, 4),
+        is_circle=np.array([o.kind == "circle" for o in obstacles], dtype=bool),
+        centers=np.array([o.center for o in obstacles], dtype=float).reshape(-1, 2),
+        radii=np.array([o.radius if o.kind == "circle" else 0.0 for o in obstacles], dtype=float),
+    )
+
+
+def _box_gaps(lo: np.ndarray, hi: np.ndarray, extents: np.ndarray) -> np.ndarray:
+    """Distances [m] between B boxes (lo, hi: B×2) and N extents (N×4): a B×N lower bound of the
+    distance from any point of a box to the obstacle inside the extent."""
+    gx = np.maximum(np.maximum(extents[None, :, 0] - hi[:, None, 0], lo[:, None, 0] - extents[None, :, 2]), 0.0)
+    gy = np.maximum(np.maximum(extents[None, :, 1] - hi[:, None, 1], lo[:, None, 1] - extents[None, :, 3]), 0.0)
+    return np.hypot(gx, gy)
+
+
 # --- the validity grid ---------------------------------------------------------------------------
 
 
@@ -399,19 +433,54 @@ def default_cell(world: World) -> float:
     return max(_MIN_CELL, math.sqrt(w * h / _MAX_CELLS))
 
 
-def _coarse_distances(world: World, obstacles: Sequence[Obstacle], nx: int, ny: int,
-                      big: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact distances [m] at the centres of squares of side ``big`` (each _COARSE × _COARSE fine
-    squares): (to the nearest obstacle, to the nearest obstacle or arena wall), both
-    ceil(ny/_COARSE)×ceil(nx/_COARSE)."""
-    xmin, ymin, xmax, ymax = world.bounds
-    cx, cy = math.ceil(nx / _COARSE), math.ceil(ny / _COARSE)
-    gx, gy = np.meshgrid(xmin + (np.arange(cx) + 0.5) * big, ymin + (np.arange(cy) + 0.5) * big)
-    points = np.column_stack([gx.ravel(), gy.ravel()])
-    far = np.full(len(points), math.hypot(xmax - xmin, ymax - ymin))
-    to_obstacles = np.minimum.reduce([far] + [o.signed_distance(points) for o in obstacles])
-    to_walls = np.minimum.reduce([points[:, 0] - xmin, xmax - points[:, 0], points[:, 1] - ymin, ymax - points[:, 1]])
-    return to_obstacles.reshape(cy, cx), np.minimum(to_obstacles, to_walls).reshape(cy, cx)
+_CIRCLE_CHUNK = 256  # discs whose windows are evaluated in one vectorised step
+
+
+def _window_distances(world: World, table: _ObstacleTable, cell: float, nx: int, ny: int, far: float,
+                      keep_below: float) -> tuple[np.ndarray, list[tuple[int, np.ndarray]]]:
+    """Distances [m] from the centres of an ny×nx grid of ``cell`` squares to the nearest obstacle:
+    exact (``Obstacle.signed_distance``'s arithmetic) wherever an obstacle's extent is within
+    ``far`` [m] of the centre, else ``far`` (a lower bound). Also, per obstacle, the flat indices
+    of the squares whose centre is nearer than ``keep_below`` [m] to it. Discs are evaluated in
+    vectorised batches; polygons one by one."""
+    xmin, ymin = world.bounds[0], world.bounds[1]
+    dmin = np.full(ny * nx, far)
+    near: list[tuple[int, np.ndarray]] = []
+    ext = table.extents
+    i0 = np.maximum(0, np.floor((ext[:, 0] - far - xmin) / cell)).astype(np.int64)
+    i1 = np.minimum(nx, np.ceil((ext[:, 2] + far - xmin) / cell) + 1).astype(np.int64)
+    j0 = np.maximum(0, np.floor((ext[:, 1] - far - ymin) / cell)).astype(np.int64)
+    j1 = np.minimum(ny, np.ceil((ext[:, 3] + far - ymin) / cell) + 1).astype(np.int64)
+    use = (i0 < i1) & (j0 < j1)
+    discs = np.nonzero(use & table.is_circle)[0]
+    for s in range(0, len(discs), _CIRCLE_CHUNK):
+        k = discs[s:s + _CIRCLE_CHUNK]
+        wi, wj = int((i1[k] - i0[k]).max()), int((j1[k] - j0[k]).max())
+        ii = i0[k, None, None] + np.arange(wi)[None, None, :]
+        jj = j0[k, None, None] + np.arange(wj)[None, :, None]
+        valid = (ii < i1[k, None, None]) & (jj < j1[k, None, None])
+        px = xmin + (ii + 0.5) * cell
+        py = ymin + (jj + 0.5) * cell
+        d = np.hypot(px - table.centers[k, 0, None, None], py - table.centers[k, 1, None, None]) - table.radii[k, None, None]
+        flat = np.broadcast_to(jj * nx + ii, d.shape)
+        valid = np.broadcast_to(valid, d.shape)
+        np.minimum.at(dmin, flat[valid], d[valid])
+        close = valid & (d < keep_below)
+        for row, kk in enumerate(k.tolist()):
+            hits = flat[row][close[row]]
+            if len(hits):
+                near.append((kk, hits))
+    for kk in np.nonzero(use & ~table.is_circle)[0].tolist():
+        gx, gy = np.meshgrid(xmin + (np.arange(i0[kk], i1[kk]) + 0.5) * cell,
+                             ymin + (np.arange(j0[kk], j1[kk]) + 0.5) * cell)
+        d = table.obstacles[kk].signed_distance(np.column_stack([gx.ravel(), gy.ravel()]))
+        flat = (np.arange(j0[kk], j1[kk])[:, None] * nx + np.arange(i0[kk], i1[kk])[None, :]).ravel()
+        np.minimum.at(dmin, flat, d)
+        hits = flat[d < keep_below]
+        if len(hits):
+            near.append((kk, hits))
+    near.sort(key=lambda pair: pair[0])  # the obstacles' order: predicates are tried in file order
+    return dmin, near
 
 
 @functools.lru_cache(maxsize=8)  # a 2 m × 2 m grid holds about 8 MB
@@ -422,9 +491,10 @@ def footprint_checker(world: World, clearance: float, include_movable: bool = Tr
 
     Each obstacle's exact signed distance (``Obstacle.signed_distance``: the physics' geometry) is
     evaluated, vectorised, at the centres of the squares near it; squares are free, blocked, or
-    boundary squares that keep exact predicates for the obstacles that matter there. A coarse grid
-    of exact distances adds lower bounds far from obstacles (long free steps) and the open squares
-    for the connectivity proof.
+    boundary squares that keep exact predicates for the obstacles that matter there. Exact
+    distances a little farther out, and a coarse grid of them (capped a few coarse squares out),
+    add lower bounds away from obstacles (long free steps) and the open squares for the
+    connectivity proof.
     """
     radius = check_radius(float(clearance), float(resolution), turning_radius) + _GUARD
     cell = float(cell) if cell else default_cell(world)
@@ -433,41 +503,33 @@ def footprint_checker(world: World, clearance: float, include_movable: bool = Tr
     ny = max(1, math.ceil((ymax - ymin) / cell))
     half_diagonal = cell * math.sqrt(0.5) * (1.0 + 1e-9)
     reach = radius + half_diagonal
-    obstacles = [o for o in world.obstacles if include_movable or not o.movable]
-    # centre distance to the nearest obstacle: exact near each obstacle, "at least reach" elsewhere
-    dmin = np.full((ny, nx), reach)
-    near: list[tuple[Obstacle, np.ndarray]] = []
-    for obstacle in obstacles:
-        ox0, oy0, ox1, oy1 = obstacle.extent()
-        i0 = max(0, math.floor((ox0 - reach - xmin) / cell))
-        i1 = min(nx, math.ceil((ox1 + reach - xmin) / cell) + 1)
-        j0 = max(0, math.floor((oy0 - reach - ymin) / cell))
-        j1 = min(ny, math.ceil((oy1 + reach - ymin) / cell) + 1)
-        if i0 >= i1 or j0 >= j1:
-            continue
-        gx, gy = np.meshgrid(xmin + (np.arange(i0, i1) + 0.5) * cell, ymin + (np.arange(j0, j1) + 0.5) * cell)
-        d = obstacle.signed_distance(np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape)
-        window = dmin[j0:j1, i0:i1]
-        np.minimum(window, d, out=window)
-        jj, ii = np.nonzero(d < reach)
-        near.append((obstacle, (jj + j0) * nx + (ii + i0)))
-    flat = dmin.ravel()
+    table = _obstacle_table(world, include_movable)
+    # centre distance to the nearest obstacle: exact out to `far`, "at least far" beyond
+    far = reach + 0.5 * _COARSE * cell
+    flat, near = _window_distances(world, table, cell, nx, ny, far, reach)
     free = flat >= reach
     boundary = ~free & (flat >= radius - half_diagonal)
 
     big = cell * _COARSE
     big_half_diagonal = big * math.sqrt(0.5) * (1.0 + 1e-9)
-    to_obstacles, to_anything = _coarse_distances(world, obstacles, nx, ny, big)
+    cx, cy = math.ceil(nx / _COARSE), math.ceil(ny / _COARSE)
+    spacing = math.sqrt(world.size[0] * world.size[1] / max(1, len(table.obstacles)))  # [m] between obstacles
+    cap = max(far, 4.0 * big, min(math.hypot(*world.size), 4.0 * spacing))  # exact out to a few spacings
+    to_obstacles, _ = _window_distances(world, table, big, cx, cy, cap, -math.inf)
+    to_obstacles = to_obstacles.reshape(cy, cx)
+    gx, gy = np.meshgrid(xmin + (np.arange(cx) + 0.5) * big, ymin + (np.arange(cy) + 0.5) * big)
+    to_walls = np.minimum.reduce([gx - xmin, xmax - gx, gy - ymin, ymax - gy])
+    to_anything = np.minimum(to_obstacles, to_walls)
     coarse_bound = np.repeat(np.repeat(to_obstacles - big_half_diagonal, _COARSE, axis=0), _COARSE, axis=1)
     lower = np.maximum(flat - half_diagonal, coarse_bound[:ny, :nx].ravel())
     cells_array = np.array(lower.tolist(), dtype=object)  # Python floats, for the `is float` test
     cells_array[~free] = False
     cells: list = cells_array.tolist()
     candidates: dict[int, list] = {}
-    for obstacle, indices in near:
+    for k, indices in near:
         hits = indices[boundary[indices]]
         if len(hits):
-            test = obstacle_predicate(obstacle, radius)
+            test = obstacle_predicate(table.obstacles[k], radius)
             for index in hits.tolist():
                 candidates.setdefault(index, []).append(test)
     for index, tests in candidates.items():
@@ -650,7 +712,7 @@ def _check_endpoint(world: World, label: str, pose: Pose, request: _Request, che
     xmin, ymin, xmax, ymax = world.bounds
     if not (xmin <= pose.x <= xmax and ymin <= pose.y <= ymax):
         raise PlanningError(f"{label} ({pose.x:g}, {pose.y:g}) is outside the bounds {list(world.bounds)}")
-    if not bool(checker.free(np.array([[pose.x, pose.y]]))[0]):
+    if not nearest_distance(world, np.array([[pose.x, pose.y]]), request.include_movable) >= checker.radius:
         what, distance = _nearest_thing(world, (pose.x, pose.y), request.include_movable)
         where = f"it is inside {what}" if distance < 0 else f"{what} is {distance * 1000:.1f} mm away"
         raise PlanningError(
@@ -857,22 +919,52 @@ def polyline_length(path: np.ndarray) -> float:
     return float(np.hypot(*np.diff(path[:, :2], axis=0).T).sum())
 
 
+_BLOCK = 1024  # points per block of nearest_distance's pruning
+_PAIR_CHUNK = 2048  # (block, disc) pairs evaluated at once
+
+
 def nearest_distance(world: World, points: np.ndarray, include_movable: bool = True) -> float:
-    """min over N points (N×2 [m]) of ``World.clearance``: the same exact value, computed only
-    for the points whose bounding-box distance to an obstacle could beat the best so far [m]."""
+    """min over N points (N×2 [m]) of ``World.clearance``: the same exact value.
+
+    The points are cut into blocks of consecutive points (a path's samples: small boxes); an
+    obstacle is evaluated on a block only when the distance between their bounding boxes (a lower
+    bound) could beat the best so far, nearest pairs first, so far obstacles cost nothing.
+    """
     points = np.atleast_2d(np.asarray(points, dtype=float))
     xmin, ymin, xmax, ymax = world.bounds
     best = float(np.minimum.reduce([points[:, 0] - xmin, xmax - points[:, 0],
                                     points[:, 1] - ymin, ymax - points[:, 1]]).min())
-    for obstacle in world.obstacles:
-        if obstacle.movable and not include_movable:
-            continue
-        ox0, oy0, ox1, oy1 = obstacle.extent()
-        gap_x = np.maximum(np.maximum(ox0 - points[:, 0], points[:, 0] - ox1), 0.0)
-        gap_y = np.maximum(np.maximum(oy0 - points[:, 1], points[:, 1] - oy1), 0.0)
-        near = points[np.hypot(gap_x, gap_y) < best]  # the box distance bounds the true one from below
-        if len(near):
-            best = min(best, float(obstacle.signed_distance(near).min()))
+    table = _obstacle_table(world, include_movable)
+    if not len(table.obstacles):
+        return best
+    nb = math.ceil(len(points) / _BLOCK)
+    padded = np.concatenate([points, np.repeat(points[-1:], nb * _BLOCK - len(points), axis=0)])
+    blocks = padded.reshape(nb, _BLOCK, 2)
+    lo, hi = blocks.min(axis=1), blocks.max(axis=1)
+    rows = max(1, 4_000_000 // len(table.obstacles))  # keep the gap matrix small
+    pairs_b, pairs_k, pairs_gap = [], [], []
+    for b0 in range(0, nb, rows):
+        gaps = _box_gaps(lo[b0:b0 + rows], hi[b0:b0 + rows], table.extents)
+        bb, kk = np.nonzero((gaps < best) | (gaps <= 0.0))  # inside an extent: maybe inside the obstacle
+        pairs_b.append(bb + b0)
+        pairs_k.append(kk)
+        pairs_gap.append(gaps[bb, kk])
+    pb, pk, pg = (np.concatenate(a) for a in (pairs_b, pairs_k, pairs_gap))
+    order = np.argsort(pg, kind="stable")
+    pb, pk, pg = pb[order], pk[order], pg[order]
+    circle = table.is_circle[pk]
+    cb, ck, cg = pb[circle], pk[circle], pg[circle]
+    for s in range(0, len(cb), _PAIR_CHUNK):  # discs, vectorised: the same arithmetic as signed_distance
+        g = cg[s:s + _PAIR_CHUNK]
+        keep = (g < best) | (g <= 0.0)
+        b, k = cb[s:s + _PAIR_CHUNK][keep], ck[s:s + _PAIR_CHUNK][keep]
+        if len(b):
+            pts, centers = blocks[b], table.centers[k]
+            d = np.hypot(pts[:, :, 0] - centers[:, None, 0], pts[:, :, 1] - centers[:, None, 1]) - table.radii[k][:, None]
+            best = min(best, float(d.min()))
+    for b, k, gap in zip(pb[~circle].tolist(), pk[~circle].tolist(), pg[~circle].tolist()):
+        if gap < best or gap <= 0.0:
+            best = min(best, float(table.obstacles[k].signed_distance(blocks[b]).min()))
     return best
 
 

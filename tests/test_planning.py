@@ -24,6 +24,7 @@ from sandbox.planning import (
     check_radius,
     dense_points,
     footprint_checker,
+    nearest_distance,
     plan,
     resolve_planner,
 )
@@ -123,9 +124,33 @@ def test_movable_boxes_are_obstacles_unless_excluded():
 # --- the validity checker ---------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["cluttered", "maze", "slalom", "push"])
+def _random_discs(size: float, count: int, seed: int = 7, polygons: bool = False):
+    """A seeded square world of ``count`` discs (radii 0.10–0.25 m), start and goal near opposite
+    corners and kept clear; ``polygons`` turns every third disc into a triangle."""
+    rng = np.random.default_rng(seed)
+    obstacles: list[dict] = []
+    while len(obstacles) < count:
+        r = float(rng.uniform(0.10, 0.25))
+        x, y = (float(v) for v in rng.uniform(r, size - r, size=2))
+        if min(math.dist((x, y), (0.2, 0.2)), math.dist((x, y), (size - 0.2, size - 0.2))) - r < 0.3:
+            continue
+        if polygons and len(obstacles) % 3 == 2:
+            angles = rng.uniform(0, 2 * math.pi) + np.array([0.0, 2.1, 4.2])
+            points = [[x + r * math.cos(a), y + r * math.sin(a)] for a in angles]
+            obstacles.append({"type": "polygon", "points": points})
+        else:
+            obstacles.append({"type": "circle", "center": [x, y], "radius": r})
+    return _world(obstacles, bounds=(0.0, 0.0, size, size), start=(0.2, 0.2, 45.0),
+                  goal=(size - 0.2, size - 0.2, 45.0), name=f"discs{size:g}")
+
+
+def _disc_or_named(name: str):
+    return _random_discs(6.0, 36, polygons=True) if name == "discs" else load_world(name)
+
+
+@pytest.mark.parametrize("name", ["cluttered", "maze", "slalom", "push", "discs"])
 def test_grid_checker_agrees_with_the_exact_geometry(name):
-    world = load_world(name)
+    world = _disc_or_named(name)
     checker = footprint_checker(world, 0.045)
     rng = np.random.default_rng(7)
     xmin, ymin, xmax, ymax = world.bounds
@@ -168,6 +193,26 @@ def test_motions_never_cut_a_corner_or_slip_through_a_thin_wall():
     assert checker.is_free(*a) and checker.is_free(*b)
     assert not checker.motion_free(a, b)
     assert check_radius(0.036, 0.05) == pytest.approx(math.hypot(0.036, 0.025))
+
+
+@pytest.mark.parametrize("name", WORLDS + ["discs"])
+def test_nearest_distance_is_the_exact_minimum_of_the_clearance(name):
+    world = _disc_or_named(name)
+    rng = np.random.default_rng(11)
+    xmin, ymin, xmax, ymax = world.bounds
+    result = plan(world)
+    samples = [dense_points(result.path), rng.uniform((xmin, ymin), (xmax, ymax), size=(5000, 2)),
+               np.array([[world.start.x, world.start.y]])]
+    for points in samples:
+        for movable in (True, False):
+            assert nearest_distance(world, points, movable) == world.clearance(points, movable).min()
+
+
+def test_plans_on_a_cluttered_disc_field_are_clear_and_reproducible():
+    world = _random_discs(8.0, 64)
+    first, again = plan(world, seed=3), plan(world, seed=3)
+    assert_clear(world, first)
+    assert np.array_equal(first.path, again.path) and first.checks == again.checks
 
 
 def test_the_walk_stays_cheap_in_open_space():
