@@ -28,7 +28,8 @@ from sandbox.planning import (
     plan,
     resolve_planner,
 )
-from sandbox.planning_reference import inflated_polygon, shortest_path
+from sandbox import planning_reference
+from sandbox.planning_reference import inflated_polygon, shortest_path, shortest_path_all_pairs
 from sandbox.world import list_worlds, load_world, world_from_dict
 
 WORLDS = [p.stem for p in list_worlds()]
@@ -358,6 +359,32 @@ def test_reference_shortest_path_is_valid_and_tight():
         assert d.min() >= radius and d.max() < radius + 1e-4
     closed = _world([_wall((0.8, 0.0), (0.8, 1.0))])
     assert not shortest_path(closed, radius).solved
+
+
+@pytest.mark.parametrize("name", ["corridor", "doorway", "maze", "parking", "push", "slalom", "discs", "closed"])
+def test_bitangent_reference_equals_the_all_pairs_brute_force(name):
+    if name == "closed":
+        world = _world([_wall((0.8, 0.0), (0.8, 1.0)), {"type": "circle", "center": [0.4, 0.7], "radius": 0.1}])
+    elif name == "discs":
+        world = _random_discs(3.0, 9, seed=5, polygons=True)
+    else:
+        world = load_world(name)
+    radius = world.robot.radius + world.settings.safety_margin
+    fast, brute = shortest_path(world, radius), shortest_path_all_pairs(world, radius)
+    assert fast.solved == brute.solved and fast.vertices == brute.vertices
+    if brute.solved:
+        assert fast.length == pytest.approx(brute.length, rel=1e-12, abs=1e-12)
+        assert world.clearance(dense_points(fast.path, 0.0005)).min() >= radius - 1e-9
+        assert fast.edges <= brute.edges  # the reduced graph: no edge the brute force would refuse
+
+
+def test_the_bounded_second_pass_of_the_reference_is_still_exact(monkeypatch):
+    world = _random_discs(5.0, 25, seed=2)
+    radius = world.robot.radius + world.settings.safety_margin
+    one_pass = shortest_path(world, radius)
+    monkeypatch.setattr(planning_reference, "_FULL_PAIRS", 5)  # a first pass bounds the second
+    two_pass = shortest_path(world, radius)
+    assert two_pass.length == pytest.approx(one_pass.length, rel=1e-12) and two_pass.edges < one_pass.edges
 
 
 # --- other state spaces -------------------------------------------------------------------------
