@@ -25,7 +25,9 @@ Motions
     OMPL in steps of δ along the curve, with the arcs' extra bulge δ²/(8ρ) added to r.
 
 Reproducibility (one seed → one path, across processes)
-    RRTConnect, RRT: stop at the first solution → reproducible (an iteration cap bounds a failure).
+    RRTConnect, RRT: stop at the first solution → reproducible (an iteration cap bounds a failure);
+    on small worlds the shortest of up to ``RESTARTS`` first solutions (other, seeded random
+    numbers), while the checks spent stay under ``RESTART_CHECKS`` (a count, not a clock).
     RRTstar, InformedRRTstar, BITstar: by default stop after a fixed number of iterations →
     reproducible; with ``time_limit`` the work done, and so the path, varies run to run.
     PRMstar: OMPL grows its roadmap on a second thread and it takes a time limit only → not
@@ -39,6 +41,7 @@ import OMPL.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 import math
@@ -115,6 +118,10 @@ DEFAULT_ITERATIONS: Mapping[str, Mapping[str, int]] = MappingProxyType({
     "reedsshepp": MappingProxyType({"RRTConnect": 20_000, "RRT": 50_000, "RRTstar": 1_000,
                                     "InformedRRTstar": 1_000, "BITstar": 2_000}),
 })
+#: RRTConnect and RRT (no time limit): the shortest of up to this many first solutions...
+RESTARTS = 6
+#: ...while fewer validity checks than this have been spent (a 2 m course: a few thousand per search).
+RESTART_CHECKS = 60_000
 DEFAULT_PRM_TIME = 1.0  # [s] PRMstar's default time limit (it takes no iteration budget)
 DEFAULT_RESOLUTION = 0.01  # [m] longest step between two tested points of a motion near obstacles
 
@@ -844,11 +851,12 @@ class _Outcome:
 
 
 def _solve(o: SimpleNamespace, request: _Request, checker: FootprintChecker, tick: Callable[[], int],
-           t_setup: float) -> _Outcome:
-    """Set up OMPL, solve, simplify and read the path out."""
+           t_setup: float, attempt: int = 0) -> _Outcome:
+    """Set up OMPL, solve, simplify and read the path out; ``attempt`` k > 0 draws other random numbers."""
     space = request.space
     car = space in _CAR_SPACES
-    o.ou.RNG.setSeed(request.seed + 1)  # before any OMPL object draws its seed; OMPL ignores seed 0
+    # before any OMPL object draws its seed; OMPL ignores seed 0
+    o.ou.RNG.setSeed((request.seed + attempt * 7_919_111) % (2**31 - 1) + 1)
     state_space = _make_space(o, space, checker.box, request.turning_radius)
     setup = o.og.SimpleSetup(state_space)
     state_check, motion_check = _validity_callbacks(checker, space, tick)
@@ -1059,7 +1067,29 @@ def plan(
         return _unsolvable(request, _time.perf_counter() - t_setup)
     tick = itertools.count().__next__
     outcome = _solve(_ompl(), request, checker, tick, t_setup)
-    return _result(world, request, outcome, tick())
+    outcome, peeks = _restarts(request, checker, tick, outcome)
+    return _result(world, request, outcome, tick() - peeks)
+
+
+def _restarts(request: _Request, checker: FootprintChecker, tick: Callable[[], int],
+              first: _Outcome) -> tuple[_Outcome, int]:
+    """Keep the shortest of up to RESTARTS first solutions (RRTConnect and RRT without a time
+    limit), each from other random numbers, while the validity checks spent stay under
+    RESTART_CHECKS: small worlds get the best of several homotopy classes, big ones one search.
+    Returns the outcome and how many times the check counter was read (each read counts one)."""
+    if (not first.solved or first.direct or request.planner in OPTIMISING or request.time_limit is not None
+            or request.planner == "PRMstar"):
+        return first, 0
+    best, spent, peeks = first, first.time, 0
+    for attempt in range(1, RESTARTS):
+        peeks += 1
+        if tick() >= RESTART_CHECKS:  # the count so far (reads included)
+            break
+        again = _solve(_ompl(), request, checker, tick, _time.perf_counter(), attempt)
+        spent += again.time
+        if again.solved and again.length < best.length:
+            best = again
+    return dataclasses.replace(best, time=spent, setup_time=first.setup_time), peeks
 
 
 def _common(request: _Request, time: float, checks: int, setup_time: float) -> dict:

@@ -344,6 +344,15 @@ def test_optimising_planners_come_within_five_percent_of_the_shortest_path(name,
     assert result.length >= 0.999 * best.length  # no path may be shorter than the true optimum
 
 
+@pytest.mark.parametrize("name", WORLDS)
+def test_the_default_plan_is_within_five_percent_of_the_optimum(name):
+    world = load_world(name)
+    best = shortest_path(world, world.robot.radius + world.settings.safety_margin)
+    for seed in (0, 1, 2):
+        result = plan(world, seed=seed)  # RRTConnect: the shortest of a few seeded first solutions
+        assert best.length * 0.999 <= result.length <= 1.05 * best.length, (seed, result.length, best.length)
+
+
 def test_reference_shortest_path_is_valid_and_tight():
     world = load_world("cluttered")
     radius = 0.045
