@@ -5,6 +5,7 @@ validity checks per second; then the raw speed of the validity checker.
     .venv/bin/python bench/bench_planning.py                       # every world, every planner
     .venv/bin/python bench/bench_planning.py --planners RRTConnect --repeat 21
     .venv/bin/python bench/bench_planning.py --space se2 --worlds maze,corridor
+    .venv/bin/python bench/bench_planning.py --planners RRTConnect --big 10,50   # the scale goals
 
 Times are wall clock (median and 90th percentile over seeds 0…repeat−1): they depend on what
 else the machine runs. "time" is the search plus simplification; the validity grid (built once
@@ -25,6 +26,10 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
+
+sys.path.insert(0, str(REPO / "bench"))
+
+from big_world import random_circles  # noqa: E402
 
 from sandbox import planning  # noqa: E402
 from sandbox.planning_reference import shortest_path  # noqa: E402
@@ -101,6 +106,28 @@ def bench_checker(world: World, clearance: float, n: int = 100_000) -> str:
             f"{walked / elapsed / 1e6:9.2f}")
 
 
+def bench_big(size: float) -> str:
+    """One row for a seeded random-disc world: plan() cold (grid built) and warm, against the
+    visibility-graph optimum computed here (and its time)."""
+    world = random_circles(size)
+    planning.footprint_checker.cache_clear()
+    planning._obstacle_table.cache_clear()
+    t0 = time.perf_counter()
+    result = planning.plan(world)
+    cold = time.perf_counter() - t0
+    warm = []
+    for seed in range(3):
+        t0 = time.perf_counter()
+        planning.plan(world, seed=seed)
+        warm.append(time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    best = shortest_path(world, result.clearance)
+    reference = time.perf_counter() - t0
+    return (f"{world.name:16s} {len(world.obstacles):6d} {cold * 1e3:9.0f} {statistics.median(warm) * 1e3:9.0f} "
+            f"{result.setup_time * 1e3:8.0f} {result.checks:9d} {result.length:8.2f} {best.length:8.2f} "
+            f"{result.length / best.length:7.3f} {reference:8.2f} {best.vertices:8d} {best.edges:8d}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--worlds", default=",".join(p.stem for p in list_worlds()))
@@ -108,11 +135,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--space", default="plane", choices=planning.SPACES)
     parser.add_argument("--repeat", type=int, default=5, help="seeds per world and planner (default 5)")
     parser.add_argument("--prm-time", type=float, default=planning.DEFAULT_PRM_TIME, help="PRMstar's time limit [s]")
+    parser.add_argument("--big", default="10,50", help="sizes [m] of the seeded random-disc worlds (one disc per m²)")
     parser.add_argument("--quick", action="store_true",
                         help="RRTConnect on the empty course, one seed: does the benchmark still work?")
     args = parser.parse_args(argv)
     if args.quick:
-        args.worlds, args.planners, args.repeat = "empty", "RRTConnect", 1
+        args.worlds, args.planners, args.repeat, args.big = "empty", "RRTConnect", 1, "4"
     worlds = [load_world(name) for name in args.worlds.split(",")]
     planners = [planning.resolve_planner(p) for p in args.planners.split(",")]
 
@@ -142,6 +170,19 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(header))
     for world in worlds:
         print(bench_checker(world, world.robot.radius + world.settings.safety_margin), flush=True)
+
+    sizes = [float(s) for s in args.big.split(",") if s.strip()]
+    if sizes:
+        print()
+        print("big worlds (bench/big_world.py, seed 7): RRTConnect plan() cold (validity grid built) and warm "
+              "(median of seeds 0-2) [ms], grid set-up [ms], its length, the visibility-graph optimum and the "
+              "reference's time [s], vertices and tested edges")
+        header = (f"{'world':16s} {'discs':>6s} {'cold ms':>9s} {'warm ms':>9s} {'grid ms':>8s} {'checks':>9s} "
+                  f"{'length':>8s} {'optimum':>8s} {'ratio':>7s} {'ref s':>8s} {'vertices':>8s} {'edges':>8s}")
+        print(header)
+        print("-" * len(header))
+        for size in sizes:
+            print(bench_big(size), flush=True)
     return 0
 
 
