@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 
 import pymunk
-from pymunk._chipmunk import lib as _lib
+from pymunk._chipmunk import ffi as _ffi, lib as _lib
 
 from .geometry import Pose, wrap_angle
 from .robots import GRAVITY, Robot
@@ -31,6 +31,7 @@ ARENA_WALL = -1  # obstacle index reported for the arena boundary
 _BOUNDARY_THICKNESS = 0.05  # [m] arena walls are slabs outside the bounds
 _SLIP_SPEED = 0.002  # [m/s] contact-point speed relative to the rim above which a wheel slips
 _SENSOR_FILTER = pymunk.ShapeFilter(categories=0b10, mask=0b01)  # rays see obstacles, not the robot
+_SENSOR_FILTER_C = _ffi.new("cpShapeFilter *", tuple(_SENSOR_FILTER))[0]
 _OBSTACLE_FILTER = pymunk.ShapeFilter(categories=0b01)
 _ROBOT_FILTER = pymunk.ShapeFilter(categories=0b10)
 
@@ -73,6 +74,7 @@ class PhysicsWorld:
         self.wheel_speed = [0.0, 0.0]
         self.target_speed = [0.0, 0.0]
         self.wheel_angle = [0.0, 0.0]
+        self._ray_info = _ffi.new("cpSegmentQueryInfo *")  # reused by every ray
 
     # --- construction ------------------------------------------------------------------------
 
@@ -234,11 +236,13 @@ class PhysicsWorld:
         """
         x, y = self.chassis.position
         heading = self.chassis.angle
-        query = self.space.segment_query_first
+        # Space.segment_query_first's own C call, without the Python objects it builds per ray
+        query, space, info, null = _lib.cpSpaceSegmentQueryFirst, self.space._space, self._ray_info, _ffi.NULL
+        cos, sin = math.cos, math.sin
         ranges = []
         for a in angles:
-            c, s = math.cos(heading + a), math.sin(heading + a)
+            c, s = cos(heading + a), sin(heading + a)
             x0, y0 = x + c * origin_offset, y + s * origin_offset
-            hit = query((x0, y0), (x0 + c * max_range, y0 + s * max_range), 0.0, _SENSOR_FILTER)
-            ranges.append(max_range if hit is None else hit.alpha * max_range)
+            hit = query(space, (x0, y0), (x0 + c * max_range, y0 + s * max_range), 0.0, _SENSOR_FILTER_C, info)
+            ranges.append(max_range if hit == null else info.alpha * max_range)
         return tuple(ranges)

@@ -211,3 +211,30 @@ def test_observation_has_what_a_robot_has():
     blind = Simulation(load_world("corridor"), give_pose=False).reset(0)
     assert blind.pose is None
     assert set(obs.as_dict()) == {"t", "dt", "encoders", "pose", "bumped", "ir", "lidar"}
+
+
+def test_fast_raycast_answers_as_pymunks_own_segment_query():
+    """PhysicsWorld.raycast calls Chipmunk's segment query directly; pymunk's public
+    Space.segment_query_first must give the very same ranges, hit or miss."""
+    from sandbox.physics import _SENSOR_FILTER
+
+    sim = Simulation(load_world("cluttered"), lidar=True)
+    sim.reset(0)
+    physics = sim.physics
+    rng = np.random.default_rng(4)
+    angles = tuple(np.linspace(0.0, 2 * math.pi, 64, endpoint=False))
+    seen = []
+    for x, y, heading in rng.uniform((0.1, 0.1, -math.pi), (1.9, 1.9, math.pi), size=(40, 3)):
+        physics.chassis.position, physics.chassis.angle = (float(x), float(y)), float(heading)
+        for max_range, offset in ((0.07, 0.037), (1.5, 0.0)):
+            fast = physics.raycast(angles, max_range, offset)
+            slow = []
+            for a in angles:
+                c, s = math.cos(heading + a), math.sin(heading + a)
+                x0, y0 = x + c * offset, y + s * offset
+                hit = physics.space.segment_query_first((x0, y0), (x0 + c * max_range, y0 + s * max_range), 0.0,
+                                                        _SENSOR_FILTER)
+                slow.append(max_range if hit is None else hit.alpha * max_range)
+            assert fast == tuple(slow)
+            seen.extend(r / max_range for r in fast)
+    assert min(seen) < 1.0 and max(seen) == 1.0  # both hits and misses were compared
