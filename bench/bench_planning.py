@@ -154,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(header))
     for world in worlds:
         clearance = world.robot.radius + world.settings.safety_margin
-        optimum = shortest_path(world, clearance).length
+        optimum = shortest_path(world, clearance, include_movable=not world.settings.plan_through_boxes).length
         for planner in planners:
             if planner == "PRMstar" and args.space == "dubins":
                 continue

@@ -347,7 +347,8 @@ def test_optimising_planners_come_within_five_percent_of_the_shortest_path(name,
 @pytest.mark.parametrize("name", WORLDS)
 def test_the_default_plan_is_within_five_percent_of_the_optimum(name):
     world = load_world(name)
-    best = shortest_path(world, world.robot.radius + world.settings.safety_margin)
+    best = shortest_path(world, world.robot.radius + world.settings.safety_margin,
+                         include_movable=not world.settings.plan_through_boxes)
     for seed in (0, 1, 2):
         result = plan(world, seed=seed)  # RRTConnect: the shortest of a few seeded first solutions
         assert best.length * 0.999 <= result.length <= 1.05 * best.length, (seed, result.length, best.length)
