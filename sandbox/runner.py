@@ -21,14 +21,30 @@ from .world import World
 __all__ = ["RunResult", "goal_reached", "run_controller"]
 
 
+#: A wheel is at rest below this fraction of its speed limit (commanded and measured).
+REST_FRACTION = 0.05
+#: The body counts as still while it stays within these of where it last moved [m], [rad].
+STILL_DISTANCE, STILL_TURN = 0.002, 0.02
+#: A run is decided (ended early) after this long [s] at rest outside the goal tolerance…
+GIVE_UP_AT_REST = 3.0
+#: …or this long [s] without moving while the wheels are driven (pinned against something)…
+GIVE_UP_PINNED = 10.0
+#: …or this long [s] without progress: no PROGRESS_DISTANCE [m] closer to the target (the goal, or
+#: the waypoint driven to), and, in position, no PROGRESS_TURN [rad] closer to its heading.
+GIVE_UP_NO_PROGRESS = 15.0
+PROGRESS_DISTANCE, PROGRESS_TURN = 0.01, 0.02
+
+
 @dataclass(frozen=True)
 class RunResult:
-    """How a run ended. ``outcome`` is one of: reached, timeout, stuck, stopped."""
+    """How a run ended. ``outcome`` is one of: reached, timeout, stuck (the controller gave up),
+    stopped (the controller said it was done outside the goal tolerance), stalled (at rest
+    outside the tolerance, or pinned, so the run was ended early)."""
 
     trajectory: Trajectory
     outcome: str
     reached: bool
-    time: float  # [s] simulated until the goal criterion held (or the run ended)
+    time: float  # [s] when the robot came to rest in the goal for good (or the run ended)
     final_rho: float  # [m]
     final_eta: float  # [rad]
     collisions: int
@@ -48,6 +64,59 @@ def controller_phase(controller) -> str:
     return "".join(c for c in phase if c.isprintable())[:24]
 
 
+class _Watch:
+    """Since when the robot has been resting (wheels, commanded and measured, below
+    REST_FRACTION of the limit), still (the body within STILL_DISTANCE/STILL_TURN) and without
+    progress towards its target."""
+
+    def __init__(self, pose: Pose, limit: float, position_tolerance: float):
+        self.quiet, self.position_tolerance = REST_FRACTION * limit, position_tolerance
+        self.anchor, self.still_since, self.rest_since = pose, 0.0, 0.0
+        self.target: tuple | None = None
+        self.best_distance = self.best_turn = math.inf
+        self.progress_since = 0.0
+
+    def track(self, t: float, pose: Pose, target: Pose) -> None:
+        key = tuple(target)
+        if key != self.target:  # a new waypoint: progress counts afresh
+            self.target, self.best_distance, self.best_turn, self.progress_since = key, math.inf, math.inf, t
+        rho, _, eta = pose_errors(pose, target)
+        if rho < self.best_distance - PROGRESS_DISTANCE:
+            self.best_distance, self.progress_since = rho, t
+        turn = abs(eta) if rho <= self.position_tolerance and math.isfinite(eta) else math.inf
+        if turn < self.best_turn - PROGRESS_TURN:
+            self.best_turn, self.progress_since = turn, t
+
+    def stuck_for(self, t: float) -> float:
+        return t - self.progress_since
+
+    def update(self, t: float, pose: Pose, command: tuple[float, float], wheels) -> None:
+        a = self.anchor
+        if (math.hypot(pose.x - a.x, pose.y - a.y) > STILL_DISTANCE
+                or abs(math.remainder(pose.theta - a.theta, 2 * math.pi)) > STILL_TURN):
+            self.anchor, self.still_since = pose, t
+        resting = max(abs(command[0]), abs(command[1]), abs(wheels[0]), abs(wheels[1])) <= self.quiet
+        if not resting:
+            self.rest_since = t
+
+    def resting_for(self, t: float) -> float:
+        return t - max(self.rest_since, self.still_since)
+
+    def still_for(self, t: float) -> float:
+        return t - self.still_since
+
+
+def _as_pose(target, goal: Pose) -> Pose:
+    """The controller's ``target`` ([x, y, θ or None], or a Pose) as a Pose; the goal without one."""
+    if target is None:
+        return goal
+    try:
+        x, y, theta = target
+        return Pose(float(x), float(y), math.nan if theta is None else float(theta))
+    except (TypeError, ValueError):
+        return goal
+
+
 def run_controller(
     world: World,
     controller,
@@ -61,9 +130,17 @@ def run_controller(
     sim: Simulation | None = None,
     on_tick: Callable[[Observation, tuple[float, float], object], None] | None = None,
     meta: dict | None = None,
+    early_stop: bool = True,
 ) -> RunResult:
-    """Drive ``controller`` in ``world`` from its start pose; stop when the true pose meets the
-    goal criterion and stays within it for ``settle_time`` [s] of standing still."""
+    """Drive ``controller`` in ``world`` from its start pose until it reaches the goal.
+
+    Reaching means what a TA means: under its own commands the robot comes to rest (every
+    wheel below REST_FRACTION of its limit) within the tolerances and stays so for
+    ``settle_time`` [s]; driving through the goal is not reaching. With ``early_stop`` a run
+    that is decided ends early: at rest outside the tolerance for GIVE_UP_AT_REST [s], not
+    moving for GIVE_UP_PINNED [s] while the wheels are driven, or no closer to its target for
+    GIVE_UP_NO_PROGRESS [s].
+    """
     sim = sim or Simulation(world, robot=robot)
     robot = sim.robot
     goal = Pose(*(goal or world.goal))
@@ -73,44 +150,48 @@ def run_controller(
     head_tol = settings.heading_tolerance if heading_tolerance is None else heading_tolerance
 
     obs = sim.reset(seed)
-    outcome, reached_at = "timeout", None
-    ticks = round(time_limit * sim.control_hz)
-    for _ in range(ticks):
+    watch = _Watch(sim.true_pose, robot.max_wheel_speed, pos_tol)
+    outcome, settled_at = "timeout", None
+    for _ in range(round(time_limit * sim.control_hz)):
         command = controller.step(obs)
         target = getattr(controller, "target", None)
         estimate = getattr(controller, "estimate", None)
         obs = sim.step(command, target=target, estimate=estimate, phase=controller_phase(controller))
         if on_tick is not None:
             on_tick(obs, command, controller)
-        within = goal_reached(sim.true_pose, goal, pos_tol, head_tol)
-        reached_at = (reached_at or sim.time) if within else None
-        done = getattr(controller, "done", None)
-        # A controller that says when it is done is let finish its approach; one that does not
-        # is stopped as soon as the goal criterion holds.
-        if within and (done is None or done):
-            outcome = "reached"
+        now, pose = sim.time, sim.true_pose
+        watch.update(now, pose, command, sim.physics.wheel_speed)
+        watch.track(now, pose, _as_pose(target, goal))
+        within = goal_reached(pose, goal, pos_tol, head_tol)
+        if within and watch.resting_for(now) >= settle_time - 1e-9:
+            outcome, settled_at = "reached", now - settle_time
             break
-        if done:
+        done = getattr(controller, "done", None)
+        if done and not within:
             outcome = "stuck" if getattr(controller, "state", "") == "stuck" else "stopped"
             break
-    else:
-        if reached_at is not None:
-            outcome = "reached"
-    if outcome == "reached":
-        for _ in range(round(settle_time * sim.control_hz)):
-            obs = sim.step((0.0, 0.0), target=goal, phase="settle")
-        if not goal_reached(sim.true_pose, goal, pos_tol, head_tol):
-            outcome = "stopped"
+        if early_stop and not within and (watch.resting_for(now) >= GIVE_UP_AT_REST
+                                          or watch.still_for(now) >= GIVE_UP_PINNED
+                                          or watch.stuck_for(now) >= GIVE_UP_NO_PROGRESS):
+            outcome = "stalled"
+            break
     trajectory = sim.trajectory({"controller": type(controller).__name__, "outcome": outcome,
                                  "goal": list(goal), **(meta or {})})
     rho, _, eta = pose_errors(trajectory.final_pose, goal)
     reached = outcome == "reached"
-    elapsed = reached_at if reached_at is not None else sim.time
+    elapsed = settled_at if settled_at is not None else sim.time
+    if watch.resting_for(sim.time) >= GIVE_UP_AT_REST:
+        stalled = f"came to rest outside the goal tolerance at {max(watch.rest_since, watch.still_since):.2f} s"
+    elif watch.still_for(sim.time) >= GIVE_UP_PINNED:
+        stalled = f"stopped moving at {watch.still_since:.2f} s with the wheels still driven (pinned)"
+    else:
+        stalled = f"made no progress towards its target after {watch.progress_since:.2f} s"
     texts = {
-        "reached": f"reached the goal in {elapsed:.2f} s",
-        "timeout": f"did not reach the goal within the {time_limit:g} s limit",
+        "reached": f"reached the goal: at rest within the tolerance from {elapsed:.2f} s",
+        "timeout": f"did not come to rest in the goal within the {time_limit:g} s limit",
         "stuck": f"gave up at {elapsed:.2f} s: no progress (stuck)",
         "stopped": f"stopped at {elapsed:.2f} s outside the goal tolerance",
+        "stalled": f"{stalled}; the run was ended at {elapsed:.2f} s",
     }
     message = (f"{texts[outcome]}; final error ρ = {rho * 1000:.1f} mm, η = {eta:+.3f} rad, "
                f"{trajectory.collision_count} collision(s)")

@@ -16,7 +16,7 @@ from sandbox import labs
 from sandbox.grading.checks import FUNCTION_CHECKS, InProcessSubmission, run_checks
 from sandbox.grading.protocol import CallResult, describe_failure
 from sandbox.labs import LabError, load_lab, load_solution, parse_lab
-from sandbox.runner import RunResult
+from sandbox.runner import GIVE_UP_AT_REST, RunResult
 
 ROOT = Path(__file__).resolve().parent.parent
 MISTAKES = Path(__file__).resolve().parent / "mistakes"
@@ -327,8 +327,9 @@ def test_pose_is_withheld_after_the_first_tick_on_odometry_courses(tmp_path):
     course_set = lab.course_set("odometry")
     run = labs.run_course(lab, course_set, 0, sub, strict=False)
     seen = sub.module.SEEN
-    assert seen[0] == list(course_set.runs[0].start) and all(p is None for p in seen[1:]) and len(seen) > 100
-    assert run.result.outcome == "timeout"
+    assert seen[0] == list(course_set.runs[0].start) and all(p is None for p in seen[1:]) and len(seen) > 20
+    # a robot at rest outside the goal is a decided run: it ends after GIVE_UP_AT_REST, not at the limit
+    assert run.result.outcome == "stalled" and run.trajectory.duration == pytest.approx(GIVE_UP_AT_REST)
 
 
 def test_on_tick_gets_rho_alpha_eta_and_wheel_speeds():
