@@ -419,28 +419,24 @@ def test_same_submission_graded_twice_gives_identical_records():
 # --- figures ------------------------------------------------------------------------------------
 
 
-def test_failed_runs_get_a_summary_figure_listed_in_the_report(tmp_path):
+def _tiny_lab3(runs=slice(0, 3), tests=("reaches_goal", "wheel_limit", "no_collisions"), **changes):
     lab = load_lab(3)
     poses = lab.course_sets["poses"]
     sets = dict(lab.course_sets)
-    sets["poses"] = dataclasses.replace(poses, runs=poses.runs[:3])
-    tiny = dataclasses.replace(lab, course_sets=types.MappingProxyType(sets),
-                               tests=tuple(lab.test(n) for n in ("reaches_goal", "wheel_limit", "no_collisions")))
-    record = grade(tiny, MISTAKES / "lab3_no_scaling.py", figures_dir=tmp_path / "figures")
-    report = text_report(record)
-    tests = {t["name"]: t for t in record["tests"]}
-    assert not tests["wheel_limit"]["passed"] and tests["no_collisions"]["passed"]
+    sets["poses"] = dataclasses.replace(poses, runs=poses.runs[runs], **changes)
+    return dataclasses.replace(lab, course_sets=types.MappingProxyType(sets), tests=tuple(lab.test(n) for n in tests))
+
+
+def _figures_of(record, report_text, folder):
     figures = set()
     for t in record["tests"]:
         if t["passed"]:
             assert t["figures"] == []
-            continue
-        assert len(t["figures"]) == t["cases"] - t["cases_passed"] > 0  # one per failed run
         for figure in t["figures"]:
             path = Path(figure)
             assert path.suffix == ".png" and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-            assert path.parent == tmp_path / "figures" / "lab3_no_scaling"
-            assert f"figure: {figure}" in report
+            assert path.parent == folder
+            assert f"figure: {figure}" in report_text
             figures.add(figure)
         assert len(t["viewers"]) == len(t["figures"])  # a step-through page beside each figure
         # every run is in the record; a failed one points at its own figure and page
@@ -448,18 +444,50 @@ def test_failed_runs_get_a_summary_figure_listed_in_the_report(tmp_path):
         assert len(t["runs"]) == t["cases"] and [r["figure"] for r in failed] == t["figures"]
         assert [r["viewer"] for r in failed] == t["viewers"] and all(r["robot"] == "e-puck" for r in t["runs"])
         for page in t["viewers"]:
-            assert page.endswith(".html") and Path(page).stat().st_size > 1000 and f"viewer: {page}" in report
+            assert page.endswith(".html") and Path(page).stat().st_size > 1000 and f"viewer: {page}" in report_text
+    return figures
+
+
+@pytest.fixture(scope="module")
+def no_scaling_tiny():
+    return _tiny_lab3()
+
+
+def test_all_figures_draws_every_failed_run_once(tmp_path, no_scaling_tiny):
+    record = grade(no_scaling_tiny, MISTAKES / "lab3_no_scaling.py", figures_dir=tmp_path / "figures", figures="all")
+    tests = {t["name"]: t for t in record["tests"]}
+    assert not tests["wheel_limit"]["passed"] and tests["no_collisions"]["passed"]
+    for t in record["tests"]:
+        assert len(t["figures"]) == (0 if t["passed"] else t["cases"] - t["cases_passed"])  # one per failed run
+    figures = _figures_of(record, text_report(record), tmp_path / "figures" / "lab3_no_scaling")
     # a run that failed two tests is drawn once, and listed in both
     assert len(figures) == len(tests["wheel_limit"]["figures"]) == 3
     assert set(tests["reaches_goal"]["figures"]) <= set(tests["wheel_limit"]["figures"])
 
 
+def test_by_default_the_worst_failed_run_of_each_failed_test_is_drawn(tmp_path, no_scaling_tiny):
+    record = grade(no_scaling_tiny, MISTAKES / "lab3_no_scaling.py", figures_dir=tmp_path)
+    failed = [t for t in record["tests"] if not t["passed"]]
+    assert failed and all(len(t["figures"]) == 1 for t in failed)
+    figures = _figures_of(record, text_report(record), tmp_path / "lab3_no_scaling")
+    assert sorted(str(p) for p in tmp_path.rglob("*.png")) == sorted(figures)
+
+
+def test_no_figures_draws_none(tmp_path, no_scaling_tiny):
+    record = grade(no_scaling_tiny, MISTAKES / "lab3_no_scaling.py", figures_dir=tmp_path, figures="none")
+    assert all(t["figures"] == [] for t in record["tests"]) and not list(tmp_path.rglob("*.png"))
+
+
+@pytest.mark.parametrize("options, named", [(("--no-figures", "--all-figures"), "--no-figures and --all-figures"),
+                                             (("--no-figures", "--figures", "x"), "--figures x"),
+                                             (("--no-figures", "--videos"), "--videos")])
+def test_figure_options_that_contradict_are_refused(options, named):
+    run = sandbox_cli("grade", "3", str(MISTAKES / "lab3_raises.py"), *options)
+    assert run.returncode == 2 and named in run.stderr and len(run.stderr.strip().splitlines()) == 1, run.stderr
+
+
 def test_a_video_of_a_failed_run_on_request(tmp_path):
-    lab = load_lab(3)
-    poses = lab.course_sets["poses"]
-    sets = dict(lab.course_sets)
-    sets["poses"] = dataclasses.replace(poses, runs=poses.runs[3:4], time_limit=3.0)
-    tiny = dataclasses.replace(lab, course_sets=types.MappingProxyType(sets), tests=(lab.test("reaches_goal"),))
+    tiny = _tiny_lab3(slice(3, 4), ("reaches_goal",), time_limit=3.0)
     record = grade(tiny, MISTAKES / "lab3_alpha_book_sign.py", figures_dir=tmp_path, videos=True)
     png, mp4 = (Path(f) for f in record["tests"][0]["figures"])
     assert png.suffix == ".png" and mp4.suffix == ".mp4" and mp4.stat().st_size > 1000

@@ -29,7 +29,7 @@ from typing import Callable, Iterable
 from ..labs import load_lab, with_hidden
 from ..progress import Progress
 from .distributed import run_on_dask
-from .grade import GradingError, grade_submission, submission_digest, submission_name
+from .grade import FIGURE_POLICIES, GradingError, grade_submission, submission_digest, submission_name
 from .class_report import ClassReport, write_class_report
 from .isolation import SandboxError, boundary_for
 from .report import text_report, write_atomic, write_json
@@ -139,12 +139,12 @@ def already_graded(out: Path, job: Job, secret: bytes | None = None) -> bool:
 
 
 def grade_job(lab_name: int | str | Path, job: Job, hidden_dir: str | None, isolation: str, figures: str | None,
-              trusted: bool = False) -> dict:
+              trusted: bool = False, policy: str = "worst") -> dict:
     """Grade one job (runs in a worker process). A grader failure becomes a record, not a crash."""
     started = time.perf_counter()
     try:
         record = grade_submission(lab_name, job.path, hidden_dir=hidden_dir, isolation=isolation, figures_dir=figures,
-                                  trusted=trusted)
+                                  trusted=trusted, figures=policy)
     except Exception as exc:  # the batch goes on; the record says why
         lab = load_lab(lab_name)
         if hidden_dir is not None:  # the same maximum as the records graded on the hidden tests too
@@ -206,7 +206,7 @@ def write_gradebook(out: Path, jobs: list[Job]) -> Path:
 
 
 def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_dir: str | Path | None = None,
-                isolation: str = "auto", trusted: bool = False, figures: bool = True, backend: str = "local", scheduler: str | None = None,
+                isolation: str = "auto", trusted: bool = False, figures: bool | str = True, backend: str = "local", scheduler: str | None = None,
                 progress: bool | None = None, on_record: Callable[[dict], None] | None = None) -> BatchResult:
     """Grade every submission in ``folder`` into ``out`` (reports/, figures/, gradebook.csv)."""
     if scheduler is not None and backend != "dask":
@@ -230,6 +230,10 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
         ensure_fair_once(lab, hidden_dir, spec_digest, out / "spec-validated.txt")
     skipped = len(all_jobs) - len(todo)
     hidden = str(hidden_dir) if hidden_dir else None
+    policy = {True: "worst", False: "none"}[figures] if isinstance(figures, bool) else figures
+    if policy not in FIGURE_POLICIES:
+        raise GradingError(f"figures: expected one of {', '.join(FIGURE_POLICIES)}, got {policy!r}")
+    figures = policy != "none"
     figures_dir = str(out / "figures") if figures else None
     bar = Progress(len(todo), f"grading lab {lab.number}", sys.stderr.isatty() if progress is None else progress,
                    unit="submissions", rate_unit="per s")
@@ -245,7 +249,7 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
             on_record(record)
 
     # workers load the lab from its folder: a lab spec outside labs/ is graded as given
-    args = (str(lab.directory), hidden, isolation, figures_dir, trusted)
+    args = (str(lab.directory), hidden, isolation, figures_dir, trusted, policy)
     if backend not in ("local", "dask"):
         raise GradingError(f"--backend: expected 'local' or 'dask', got {backend!r}")
     if backend == "dask" and todo:

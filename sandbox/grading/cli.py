@@ -11,11 +11,12 @@ import argparse
 import time
 from pathlib import Path
 
-__all__ = ["EXIT_NOT_FULL_MARKS", "EXIT_PASSED", "GRADESCOPE_ROOT", "cmd_grade", "cmd_grade_batch", "gradescope_results_path",
+__all__ = ["EXIT_NOT_FULL_MARKS", "EXIT_PASSED", "FIGURES_DIR", "GRADESCOPE_ROOT", "cmd_grade", "figure_policy", "cmd_grade_batch", "gradescope_results_path",
            "internal_error", "register"]
 
 EXIT_PASSED, EXIT_NOT_FULL_MARKS = 0, 1
 GRADESCOPE_ROOT = Path("/autograder")  # Gradescope's layout: source/, submission/, results/
+FIGURES_DIR = "renders/grading"  # where ``grade`` draws figures of failed runs unless --figures says
 
 
 def gradescope_results_path(out: str | None, root: Path = GRADESCOPE_ROOT) -> Path:
@@ -65,7 +66,8 @@ def cmd_grade(args: argparse.Namespace) -> int:
         from .autograder import can_self_check, make_autograder
 
         for flag, value in (("--json", args.json), ("--gradescope", args.gradescope), ("--out", args.out),
-                            ("--no-figures", args.no_figures), ("--videos", args.videos), ("--verbose", args.verbose)):
+                            ("--no-figures", args.no_figures), ("--all-figures", args.all_figures),
+                            ("--figures", args.figures), ("--videos", args.videos), ("--verbose", args.verbose)):
             if value:
                 raise GradingError(f"{flag}: not used with --make-autograder (the bundle grades on Gradescope)")
         if args.submission is None or not args.submission.lower().endswith(".zip"):
@@ -80,29 +82,46 @@ def cmd_grade(args: argparse.Namespace) -> int:
         return 0
     if args.submission is None:
         raise GradingError("grade: expected a submission (a .py file or a folder) after the lab")
-    from .grade import grade_submission
+    from .grade import draw_figures, grade_report, plan_figures
     from .report import gradescope_results, text_report, write_json
+    from .safe_text import clean_data
 
     started = time.perf_counter()
-    figures = None if args.no_figures else Path(args.figures)
+    policy = figure_policy(args)
+    if args.figures is not None and policy == "none":
+        raise GradingError(f"--figures {args.figures}: not used with --no-figures (expected one of them)")
+    if args.videos and policy == "none":
+        raise GradingError("--videos: not used with --no-figures (videos are drawn for the figures' runs)")
     if args.out and not args.gradescope:
         raise GradingError(f"--out {args.out}: expected only with --gradescope (the JSON report has --json)")
     gradescope_out = gradescope_results_path(args.out) if args.gradescope else None
     try:
-        record = grade_submission(args.lab, args.submission, hidden_dir=args.hidden, isolation=args.isolation,
-                                  figures_dir=figures, videos=args.videos, robot=args.robot,
-                                  trusted=args.trusted_code)
+        report, record = grade_report(args.lab, args.submission, hidden_dir=args.hidden, isolation=args.isolation,
+                                      robot=args.robot, trusted=args.trusted_code)
+        figures = plan_figures(report, record, Path(args.figures or FIGURES_DIR) / record["submission"], policy,
+                               args.videos)
+        record = clean_data(record)
     except Exception as exc:
         if gradescope_out is not None:  # Gradescope shows the reason instead of "the autograder failed"
             write_json(gradescope_out, _gradescope_failure(exc, time.perf_counter() - started))
         raise internal_error(exc) from None
     elapsed = time.perf_counter() - started
-    print(text_report(record, verbose=args.verbose))
+    print(text_report(record, verbose=args.verbose), flush=True)
     if args.json:
         print(f"JSON report: {write_json(args.json, record)}")
     if args.gradescope:
         print(f"Gradescope results: {write_json(gradescope_out, gradescope_results(record, elapsed))}")
+    draw_figures(figures, args.videos)  # after the report: the grade does not wait for the pictures
     return EXIT_PASSED if record.get("passed") else EXIT_NOT_FULL_MARKS
+
+
+def figure_policy(args: argparse.Namespace) -> str:
+    """--no-figures, --all-figures or the default (the worst failed run of each failed test)."""
+    from .grade import GradingError
+
+    if args.no_figures and args.all_figures:
+        raise GradingError("--no-figures and --all-figures: expected at most one of them")
+    return "none" if args.no_figures else "all" if args.all_figures else "worst"
 
 
 def cmd_grade_batch(args: argparse.Namespace) -> int:
@@ -112,7 +131,7 @@ def cmd_grade_batch(args: argparse.Namespace) -> int:
     if args.scheduler and args.backend != "dask":
         raise GradingError(f"--scheduler {args.scheduler}: only used with --backend dask")
     result = grade_batch(args.lab, args.folder, args.out, jobs=args.jobs, hidden_dir=args.hidden,
-                         isolation=args.isolation, trusted=args.trusted_code, figures=not args.no_figures,
+                         isolation=args.isolation, trusted=args.trusted_code, figures=figure_policy(args),
                          backend=args.backend,
                          scheduler=args.scheduler, progress=None if not args.progress else True)
     print(f"gradebook: {result.gradebook} ({result.graded} graded now, {result.skipped} already graded"
@@ -152,9 +171,11 @@ def register(add) -> None:
     p.add_argument("--robot", type=kinds.ROBOT, metavar="NAME",
                    help="grade every course with this robot, the course fitted to it (scaled up, more time)")
     _isolation_options(p, isolation_help)
-    p.add_argument("--figures", type=kinds.OUTPUT_FOLDER, default="renders/grading",
-                   help="folder for figures of failed runs (default: %(default)s/SUBMISSION)")
+    p.add_argument("--figures", type=kinds.OUTPUT_FOLDER,
+                   help=f"folder for figures of failed runs (default: {FIGURES_DIR}/SUBMISSION)")
     p.add_argument("--no-figures", action="store_true", help="draw no figures of failed runs")
+    p.add_argument("--all-figures", action="store_true",
+                   help="a figure of every failed run (default: the worst failed run of each failed test)")
     p.add_argument("--videos", action="store_true", help="also render a video of each failed run")
     p.add_argument("--make-autograder", action="store_true", help="build the Gradescope bundle LAB OUT.zip")
     p.add_argument("-v", "--verbose", action="store_true",
@@ -170,6 +191,8 @@ def register(add) -> None:
                    help="a folder of hidden world files and lab specs (not in the repository; labs/README.md)")
     _isolation_options(p, isolation_help)
     p.add_argument("--no-figures", action="store_true", help="draw no figures of failed runs")
+    p.add_argument("--all-figures", action="store_true",
+                   help="a figure of every failed run (default: the worst failed run of each failed test)")
     p.add_argument("--backend", default="local", choices=("local", "dask"),
                    help="local processes, or a Dask cluster (pip install 'sandbox[cluster]') (default: %(default)s)")
     p.add_argument("--scheduler", type=kinds.SCHEDULER,

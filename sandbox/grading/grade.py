@@ -1,4 +1,4 @@
-"""Grade one submission: run the lab's checks on isolated student code; keep figures of failures.
+"""Grade one submission: run the lab's checks on isolated student code; draw figures of failures.
 
 The student's code runs in a separate, limited process (:mod:`.isolation`); the physics, the
 checks and the score stay here. The result is a plain, JSON-able record — the same record,
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
@@ -17,7 +18,11 @@ from .checks import run_checks
 from .isolation import IsolatedSubmission, Limits, SandboxError
 from .safe_text import clean_data, clean_text, safe_name
 
-__all__ = ["GradingError", "grade_submission", "submission_digest", "submission_name"]
+__all__ = ["FIGURE_POLICIES", "FigureJob", "GradingError", "draw_figures", "grade_report", "grade_submission",
+           "plan_figures", "submission_digest", "submission_name"]
+
+#: Which failed runs get a figure: the worst of each failed test (default), every one, or none.
+FIGURE_POLICIES = ("worst", "all", "none")
 
 
 class GradingError(InputError):
@@ -71,14 +76,25 @@ def submission_digest(path: Path) -> str:
 def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None = None,
                      isolation: str = "auto", figures_dir: str | Path | None = None,
                      videos: bool = False, limits: Limits | None = None, robot: str | None = None,
-                     trusted: bool = False) -> dict:
+                     trusted: bool = False, figures: str = "worst") -> dict:
     """Grade ``submission`` (a .py file or a folder) on every test of ``lab``, hidden ones included.
 
     ``trusted=True`` lets the grading run without a kernel boundary when none is available (only
     for code the instructor trusts). Returns the record: lab, title, submission, digest, isolation, score, max_score, tests[]
     (name, score, max_score, passed, feedback, hint, hidden, figures). Never raises for what the
     student's code does. ``robot``: every course fitted to that robot (:func:`sandbox.labs.fit_lab`).
+    With ``figures_dir``, failed runs are drawn by the ``figures`` policy (FIGURE_POLICIES) after
+    grading; :func:`grade_report` leaves the drawing to the caller.
     """
+    report, record = grade_report(lab, submission, hidden_dir, isolation, limits, robot, trusted)
+    if figures_dir is not None:
+        draw_figures(plan_figures(report, record, Path(figures_dir) / record["submission"], figures, videos), videos)
+    return clean_data(record)
+
+
+def grade_report(lab, submission: str | Path, hidden_dir: str | Path | None = None, isolation: str = "auto",
+                 limits: Limits | None = None, robot: str | None = None, trusted: bool = False):
+    """(the LabReport, its record) for ``submission``, graded in isolation; no figures drawn."""
     path = Path(submission)
     if not path.exists():
         raise GradingError(f"{path}: submission: expected a .py file or a folder, found nothing")
@@ -99,37 +115,72 @@ def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None 
         raise GradingError(f"{path}: isolation: {exc}") from None
     record = report.to_dict()
     record.update(submission=name, digest=submission_digest(path), isolation=isolation_used)
-    if figures_dir is not None:
-        _attach_figures(report, record, Path(figures_dir) / name, videos)
-    return clean_data(record)
+    for entry in record["tests"]:
+        entry["figures"], entry["viewers"] = [], []
+    return report, record
 
 
-def _attach_figures(report, record: dict, folder: Path, videos: bool) -> None:
-    """A summary figure, a viewer page (and optionally a video) for every failed closed-loop run.
+@dataclass(frozen=True)
+class FigureJob:
+    """One failed run to draw: its summary figure, its step-through page, and on request its
+    video (the file stem's ``.png``, ``.html``, ``.mp4``); ``entries`` are the record's tests
+    that list it (a drawing that fails is noted there)."""
 
-    A run is drawn once, however many tests it failed (``<course set>-<run>.png``); each failed
-    test lists the figures (and, under ``viewers``, the pages) of the runs it failed on. Passed
-    tests list none.
-    """
-    drawn: dict[tuple[str, int], list[str]] = {}
-    pages: dict[tuple[str, int], str] = {}
+    run: object  # a LabRun
+    stem: Path
+    entries: list
+
+
+def _worst(test) -> list[int]:
+    """Indices of a failed test's failed runs, worst first (least credit, then the first)."""
+    verdicts = test.run_passed or (False,) * len(test.runs)
+    credit = getattr(test, "run_credit", ()) or (0.0,) * len(test.runs)
+    failed = [i for i, (run, ok) in enumerate(zip(test.runs, verdicts)) if not ok and run.trajectory is not None]
+    return sorted(failed, key=lambda i: (credit[i], i))
+
+
+def plan_figures(report, record: dict, folder: Path, policy: str = "worst", videos: bool = False) -> list[FigureJob]:
+    """Name the figures of failed runs in ``record`` (each failed test lists its own, and the run's
+    own record points at them) and return what to draw. ``policy``: "worst" — the worst failed run
+    of each failed test; "all" — every failed run; "none". A run is drawn once, however many tests
+    chose it (``<course set>-<run>.png``, ``.html``, and ``.mp4`` with ``videos``)."""
+    if policy not in FIGURE_POLICIES:
+        raise GradingError(f"figures: expected one of {', '.join(FIGURE_POLICIES)}, got {policy!r}")
+    jobs: dict[tuple[str, int], FigureJob] = {}
     for test, entry in zip(report.tests, record["tests"]):
         entry["figures"], entry["viewers"] = [], []
-        if test.passed:
+        if test.passed or policy == "none":
             continue
-        verdicts = test.run_passed or (False,) * len(test.runs)
-        for i, (run, ok) in enumerate(zip(test.runs, verdicts)):
-            if ok or run.trajectory is None:
-                continue
-            key = (run.course_set.name, i)
-            if key not in drawn:
-                stem = folder / f"{_safe_name(run.course_set.name)}-{i + 1}"
-                drawn[key], pages[key] = _draw(run, stem, videos, entry)
-            entry["figures"].extend(drawn[key])
-            if pages[key] is not None:
-                entry["viewers"].append(pages[key])
+        chosen = _worst(test)
+        for i in chosen[:1] if policy == "worst" else chosen:
+            run = test.runs[i]
+            key = (run.course_set.name, i)  # a test's runs are its course set's, in order
+            if key not in jobs:
+                jobs[key] = FigureJob(run, folder / f"{_safe_name(key[0])}-{key[1] + 1}", [])
+            jobs[key].entries.append(entry)
+            stem = jobs[key].stem
+            entry["figures"].append(str(stem.with_suffix(".png")))
+            if videos:
+                entry["figures"].append(str(stem.with_suffix(".mp4")))
+            entry["viewers"].append(str(stem.with_suffix(".html")))
             if i < len(entry.get("runs", ())):  # the run's own record points at its pictures too
-                entry["runs"][i].update(figure=drawn[key][0] if drawn[key] else None, viewer=pages[key])
+                entry["runs"][i].update(figure=str(stem.with_suffix(".png")), viewer=str(stem.with_suffix(".html")))
+    return list(jobs.values())
+
+
+def draw_figures(jobs: list[FigureJob], videos: bool = False) -> list[str]:
+    """Draw what :func:`plan_figures` named: each run's summary PNG and step-through page (and its
+    video with ``videos``). A drawing that fails costs that picture only, noted in its tests."""
+    files = []
+    for job in jobs:
+        notes: dict = {}
+        drawn, page = _draw(job.run, job.stem, videos, notes)
+        files += drawn + ([page] if page else [])
+        for entry in job.entries:
+            entry.setdefault("figure_notes", []).extend(notes.get("figure_notes", []))
+            if not entry["figure_notes"]:
+                del entry["figure_notes"]
+    return files
 
 
 def _draw(run, stem: Path, videos: bool, entry: dict) -> tuple[list[str], str | None]:
