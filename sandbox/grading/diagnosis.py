@@ -27,7 +27,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..contracts import finite_numbers
 from ..kinematics import forward_kinematics
+from ..labs import robot_dict
 from ..robots import Robot
 from .protocol import created
 
@@ -154,22 +156,9 @@ class Reply:
         return self.ok and max(abs(self.left), abs(self.right)) <= 1e-6 * limit
 
 
-def _two_numbers(value: Any) -> tuple[float, float] | None:
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
-        return None
-    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
-        return None
-    left, right = float(value[0]), float(value[1])
-    return (left, right) if math.isfinite(left) and math.isfinite(right) else None
-
-
-def robot_dict(robot: Robot, **changes: float) -> dict:
+def probe_robot(robot: Robot, **changes: float) -> dict:
     """The robot parameters a student's code receives, with probe ``changes`` applied."""
-    out = {"name": robot.name, "wheel_radius": robot.wheel_radius, "axle_length": robot.axle_length,
-           "max_wheel_speed": robot.max_wheel_speed, "max_wheel_accel": robot.max_wheel_accel,
-           "encoder_ticks_per_rev": robot.encoder_ticks_per_rev, "radius": robot.radius}
-    out.update(changes)
-    return out
+    return {**robot_dict(robot), **changes}
 
 
 class Prober:
@@ -187,7 +176,7 @@ class Prober:
 
     def ask(self, pose: Sequence[float], goal: Sequence[float] | None = None, *, robot: dict | None = None,
             waypoints: Sequence[Sequence[float | None]] | None = None, ticks: int = 1) -> Reply:
-        robot = robot or robot_dict(self.robot)
+        robot = robot or probe_robot(self.robot)
         if waypoints is not None:
             target: Any = [list(w) for w in waypoints]
         elif self.kind == "waypoints":
@@ -203,7 +192,7 @@ class Prober:
                 obs = {"t": k * self.dt, "dt": self.dt, "encoders": [0, 0], "pose": [float(v) for v in pose],
                        "bumped": False, "ir": [self.robot.ir.max_range] * len(self.robot.ir.angles), "lidar": []}
                 result = self.submission.call_method(made.value, "step", obs)
-                command = _two_numbers(result.value) if result.ok else None
+                command = finite_numbers(result.value, 2) if result.ok else None
                 if command is None:
                     return Reply(error=result.error or "did not return two finite numbers")
                 x_dot, _, theta_dot = forward_kinematics(command[0], command[1], robot["wheel_radius"],
@@ -273,10 +262,10 @@ def _law_probes(prober: Prober, tolerance: float) -> _Answers:
         q[name] = prober.ask(pose, goal_at(0.0, 0.001, heading=heading, pose=pose), ticks=3)
     for distance in (0.05, 0.03, 0.02, 0.015, 0.012):
         q[f"stop_{distance:g}"] = prober.ask(home, goal_at(0.0, distance))
-    bigger = robot_dict(robot, wheel_radius=2.0 * robot.wheel_radius)
+    bigger = probe_robot(robot, wheel_radius=2.0 * robot.wheel_radius)
     q["small_ahead"] = prober.ask(home, goal_at(0.0, 0.05))
     q["small_ahead_2r"] = prober.ask(home, goal_at(0.0, 0.05), robot=bigger)
-    slow = robot_dict(robot, max_wheel_speed=robot.max_wheel_speed / 4.0)
+    slow = probe_robot(robot, max_wheel_speed=robot.max_wheel_speed / 4.0)
     q["saturating"] = prober.ask(home, goal_at(0.4, 1.0), robot=slow)
     # only the sign of a turn is asked, so a wrong scale (r where 1/r belongs) still reads
     turn_scale = 1e-7 * 2.0 * v_max / robot.axle_length
@@ -419,7 +408,7 @@ def _ik_rules(a: _Answers, submission, robot: Robot, found: dict[str, str]) -> N
         return
     r, d = 0.02, 0.1
     result = submission.call("inverse_kinematics", 0.1, 1.0, r, d)
-    got = _two_numbers(result.value) if result.ok else None
+    got = finite_numbers(result.value, 2) if result.ok else None
     if got is None:
         return
     right_answer = ((0.1 - 1.0 * d / 2) / r, (0.1 + 1.0 * d / 2) / r)
