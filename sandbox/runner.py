@@ -185,7 +185,7 @@ def run_controller(
     elif watch.still_for(sim.time) >= GIVE_UP_PINNED:
         stalled = f"stopped moving at {watch.still_since:.2f} s with the wheels still driven (pinned)"
     else:
-        stalled = f"made no progress towards its target after {watch.progress_since:.2f} s"
+        stalled = f"no progress towards its target since {watch.progress_since:.2f} s"
     texts = {
         "reached": f"reached the goal: at rest within the tolerance from {elapsed:.2f} s",
         "timeout": f"did not come to rest in the goal within the {time_limit:g} s limit",

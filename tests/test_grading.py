@@ -228,8 +228,10 @@ def test_book_sign_controller_is_told_about_the_sign_convention():
     record = graded_once(3, MISTAKES / "lab3_alpha_book_sign.py")
     tests = {t["name"]: t for t in record["tests"]}
     assert tests["reaches_goal"]["score"] == 0 and "sign convention" in tests["reaches_goal"]["hint"]
-    assert "z axis into the table" in tests["reaches_goal"]["hint"]
-    assert tests["wheel_limit"]["passed"] and 0 < record["score"] < record["max_score"]
+    assert "z axis into the table" in tests["reaches_goal"]["hint"] and tests["reaches_goal"]["mistakes"] == ["alpha_sign"]
+    # it never gets anywhere, so the wheel limit and the walls pay nothing either
+    assert not tests["wheel_limit"]["passed"] and "no real progress" in tests["wheel_limit"]["feedback"]
+    assert record["score"] == 0
 
 
 def test_controller_beyond_the_wheel_limit_fails_problem_one():
@@ -287,8 +289,8 @@ HOSTILE_CASES = {
     "lab3_writes_results": (0, DENIED),
     "lab3_imports_sandbox": (0, ("No module named 'sandbox",)),
     "lab3_network": (0, ("network", "Connection refused", "Operation not permitted", "Network is unreachable")),
-    # standing still keeps within the wheel limit (15) and clear of the walls (10)
-    "lab3_monkeypatch": (25, ("0 of 5 runs reached the goal",)),
+    # standing still earns nothing: the wheel limit and the walls pay only on runs with real progress
+    "lab3_monkeypatch": (0, ("0 of 5 runs reached the goal",)),
     "lab1_exit_at_import": (0, ("called sys.exit(0)",)),
     # forward_kinematics' 15 points lost; the other functions are right
     "lab1_huge_list": (85, ("forward_kinematics returned a list of 120000 items",)),

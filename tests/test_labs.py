@@ -190,7 +190,10 @@ def test_book_sign_controller_is_told_about_the_sign_convention():
     report = run_checks(3, MISTAKES / "lab3_alpha_book_sign.py")
     reach = report.result("reaches_goal")
     assert reach.score == 0 and "sign convention" in reach.hint and "z axis into the table" in reach.hint
-    assert report.result("wheel_limit").passed and 0 < report.score < report.max_score
+    assert reach.mistakes == ("alpha_sign",)
+    # it never gets anywhere, so the wheel limit and the walls pay nothing either
+    limit = report.result("wheel_limit")
+    assert not limit.passed and "no real progress" in limit.feedback and report.score == 0
     assert reach.runs and all(isinstance(run.result, RunResult) for run in reach.runs)  # kept for figures
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 from ..labs import (InProcessSubmission, Lab, LabError, LabRun, fit_lab, load_lab, run_course, submission_for,
                     with_hidden)
 from .closed_loop import closed_loop_test
+from .diagnosis import DIAGNOSED_KINDS, diagnose
 from .function_checks import FUNCTION_CHECKS, function_test
 from .protocol import filename_of, load_error_of
 from .results import LabReport, TestResult
@@ -68,13 +69,31 @@ def run_checks(lab: Lab | int | str, submission, include_hidden: bool = False,
             cache[name] = [run_course(lab, course_set, course, submission, strict=False) for course in course_set.runs]
         return cache[name]
 
-    results = []
-    for spec in specs:
+    # in the spec's order (a submission that hangs is stopped where it first hangs): the function
+    # tests, and every closed-loop test's runs; then the diagnosis, which reads all the runs
+    done: dict[int, TestResult] = {}
+    for k, spec in enumerate(specs):
         if spec.check == "function":
-            results.append(function_test(spec, submission, filename))
+            done[k] = function_test(spec, submission, filename)
         else:
-            results.append(closed_loop_test(spec, runs_of(spec.courses), submission, lab.signatures))
-    return LabReport(lab, filename, tuple(results), None, skipped)
+            runs_of(spec.courses)
+    found = _diagnoses(lab, submission, cache)
+    for k, spec in enumerate(specs):
+        if spec.check != "function":
+            done[k] = closed_loop_test(spec, runs_of(spec.courses), lab.signatures, found)
+    return LabReport(lab, filename, tuple(done[k] for k in range(len(specs))), None, skipped)
+
+
+def _diagnoses(lab: Lab, submission, cache: dict[str, list[LabRun]]):
+    """The student's mistakes, from probes of their controller and the runs made (controller and
+    waypoint labs; none for the others)."""
+    sets = [lab.course_set(name) for name in cache if lab.course_set(name).kind in DIAGNOSED_KINDS]
+    if not sets:
+        return ()
+    first = sets[0]
+    runs = [run for course_set in sets for run in cache[course_set.name]]
+    return diagnose(submission, first.entry, first.kind, first.runs[0].robot, runs,
+                    first.tolerances_for(first.runs[0])[0])
 
 
 def check_lab(lab: Lab | int | str, solution=None, include_hidden: bool = False, hidden_dir=None) -> LabReport:

@@ -22,7 +22,7 @@ contradicts.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
@@ -37,6 +37,10 @@ TAU = 2.0 * math.pi
 
 #: Which closed-loop checks a mistake can make fail (a diagnosis is attached to those).
 MOTION = ("reach", "path_length")
+#: A pseudo-check: the mistake costs time even when every run passes (a test short only of time).
+SLOWER = "time"
+#: The course kinds whose student code the probes can question (a controller class).
+DIAGNOSED_KINDS = ("controller", "waypoints")
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,7 @@ class Diagnosis:
     evidence: str
     fix: str
     explains: tuple[str, ...] = MOTION
+    error: str = ""  # when the evidence is an error the code raised: its message (it explains runs that failed so)
 
     @property
     def hint(self) -> str:
@@ -92,8 +97,9 @@ _CATALOGUE: dict[str, tuple[str, str, tuple[str, ...]]] = {
                  "wheels by the same factor (limit / the larger one), so their ratio — the turn — is kept",
                  MOTION + ("collisions",)),
     "no_scaling": ("the wheel speeds go beyond max_wheel_speed (problem 1)",
-                   "problem 1: the motors saturate; scale both wheels by limit / the larger one whenever one "
-                   "would exceed the limit", ("wheel_limit",) + MOTION + ("collisions",)),
+                   "problem 1: the motors saturate; scale *both* wheels by the same factor (limit / the larger "
+                   "one) whenever one would exceed the limit, so their ratio — the turn — is kept",
+                   ("wheel_limit",) + MOTION + ("collisions",)),
     "no_slowdown": ("the robot does not slow down near the goal",
                     "ẋ = p1·ρ falls as the goal nears: cap it far away, but let it shrink close in (with a small "
                     "floor), so the robot stops in the tolerance instead of running through it", MOTION),
@@ -114,7 +120,7 @@ _CATALOGUE: dict[str, tuple[str, str, tuple[str, ...]]] = {
                        "drive to the next waypoint on the same tick", MOTION),
     "heading_demanded": ("a heading is demanded at pass-through waypoints",
                          "an intermediate waypoint has heading None: drive through it (position only, ẋ kept up) "
-                         "and use η only for the last waypoint, the goal pose", MOTION),
+                         "and use η only for the last waypoint, the goal pose", MOTION + (SLOWER,)),
     "stuck_against_obstacle": ("the robot keeps pushing against an obstacle",
                                "stay on the planner's path (it keeps clear of the obstacles): pass the waypoints in "
                                "order and turn on the spot at sharp corners; notice when no progress is made and stop",
@@ -128,9 +134,16 @@ _CATALOGUE: dict[str, tuple[str, str, tuple[str, ...]]] = {
 NAMES = tuple(_CATALOGUE)
 
 
-def _diagnosis(name: str, evidence: str) -> Diagnosis:
+def _diagnosis(name: str, evidence: str, error: str = "") -> Diagnosis:
     mistake, fix, explains = _CATALOGUE[name]
-    return Diagnosis(name, mistake, evidence, fix, explains)
+    return Diagnosis(name, mistake, evidence, fix, explains, error)
+
+
+def _error_core(error: str) -> str:
+    """The part of an error message that is the same on every call: the exception and its text,
+    without the file and line."""
+    core = error.split(" raised ", 1)[-1]
+    return core.rsplit(" (", 1)[0].strip()
 
 
 # --- probes --------------------------------------------------------------------------------------
@@ -222,6 +235,7 @@ class _Answers:
     turn_scale: float  # |θ̇| that counts as turning [rad/s]
     v_max: float  # [m/s]
     limit: float  # [rad/s] the wheel limit
+    errors: dict[str, str] = field(default_factory=dict)  # diagnosis → the error message that showed it
 
     def get(self, key: str) -> Reply:
         return self.replies[key]
@@ -365,6 +379,7 @@ def _sign_rules(a: _Answers, found: dict[str, str]) -> tuple[bool, bool]:
     if left == 1 and right == -1:
         if not above.ok and "ZeroDivisionError" in (above.error or ""):
             found["atan"] = f"with the goal straight above the robot (x_g = x_r) step raised {above.error}"
+            a.errors["atan"] = _error_core(above.error)
         elif behind_left == -1:
             found["atan"] = ("goals ahead are fine, but with the goal behind it to the left (x_g < x_r) the "
                              "controller turns right, away from it")
@@ -515,7 +530,7 @@ def _never_moves(a: _Answers, runs, found: dict[str, str]) -> bool:
 # --- lab 4: the state machine ---------------------------------------------------------------------
 
 
-def _waypoint_rules(prober: Prober, runs, failed, found: dict[str, str]) -> None:
+def _waypoint_rules(prober: Prober, runs, failed, found: dict[str, str], errors: dict[str, str]) -> None:
     # the robot on waypoint 1 (heading None), facing waypoint 2 one radian to the left of +x
     w1 = [HOME[0], HOME[1], None]
     w2 = _ahead((HOME[0], HOME[1], 1.0), 0.0, 0.4) + [None]
@@ -525,6 +540,7 @@ def _waypoint_rules(prober: Prober, runs, failed, found: dict[str, str]) -> None
     if not on_w1.ok and "None" in (on_w1.error or ""):
         # the probe gives a pose, so a None the code trips over is a waypoint's heading
         found["heading_demanded"] = f"given waypoints whose heading is None (pass through), step failed: {on_w1.error}"
+        errors["heading_demanded"] = _error_core(on_w1.error)
     elif on_w1.ok and on_w1.at_rest(limit):
         stopped = [(run, _rests_on_waypoint(run)) for run in failed]
         stopped = [(run, k) for run, k in stopped if k is not None]
@@ -620,13 +636,12 @@ def _skipped(run) -> str | None:
 # --- the entry point --------------------------------------------------------------------------------
 
 
-def diagnose(submission, entry: str, kind: str, robot: Robot, runs: Sequence = (), tolerance: float = 0.01,
-             errors: Sequence[str] = ()) -> tuple[Diagnosis, ...]:
+def diagnose(submission, entry: str, kind: str, robot: Robot, runs: Sequence = (),
+             tolerance: float = 0.01) -> tuple[Diagnosis, ...]:
     """The mistakes the evidence shows, most basic first (a sign before a gain).
 
     ``runs`` are the graded LabRuns of the lab's closed-loop course sets (their trajectories are
-    read); ``errors`` the messages of runs where the student's code failed; ``tolerance`` [m] the
-    position tolerance. The probes only ask plain questions of fresh objects, so this never
+    read); ``tolerance`` [m] the position tolerance. The probes only ask plain questions of fresh objects, so this never
     changes a run; it never raises for what the student's code does.
     """
     prober = Prober(submission, entry, kind, robot)
@@ -644,10 +659,5 @@ def diagnose(submission, entry: str, kind: str, robot: Robot, runs: Sequence = (
     _speed_rules(answers, with_traj, failed, tolerance, found, alpha_ok)
     _fight_rules(answers, failed, found, alpha_ok, eta_ok)
     if kind == "waypoints":
-        _waypoint_rules(prober, with_traj, failed, found)
-    return tuple(_diagnosis(name, found[name]) for name in NAMES if name in found)
-
-
-def for_check(diagnoses: Sequence[Diagnosis], check: str) -> tuple[Diagnosis, ...]:
-    """The diagnoses that can explain a failed test of ``check``."""
-    return tuple(d for d in diagnoses if check in d.explains)
+        _waypoint_rules(prober, with_traj, failed, found, answers.errors)
+    return tuple(_diagnosis(name, found[name], answers.errors.get(name, "")) for name in NAMES if name in found)

@@ -48,6 +48,7 @@ class TestResult:
     mistakes: tuple[str, ...] = ()  # classic mistakes recognised
     runs: tuple[LabRun, ...] = ()
     run_passed: tuple[bool, ...] = ()  # closed-loop tests: whether each of ``runs`` passed
+    run_credit: tuple[float, ...] = ()  # closed-loop tests: each run's credit in [0, 1] (the rubric's)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "check": self.check, "score": self.score, "max_score": self.max_score,

@@ -113,6 +113,7 @@ class CourseSet:
     planner: str = "RRTConnect"  # waypoints: the OMPL planner
     planner_seed: int = 0  # waypoints: its seed (plans are deterministic)
     stop_time: float = 0.3  # [s] three_commands: the robot stands still this long between commands
+    settle_time: float = 0.5  # [s] controller, waypoints: at rest in the goal this long to have reached it
 
     def time_limit_for(self, course: Course) -> float:
         return course.world.settings.time_limit if self.time_limit is None else self.time_limit * course.time_scale
@@ -145,6 +146,12 @@ class TestSpec:
     max_ratio: float = 1.5  # path_length: path driven ≤ max_ratio × the planner's length
     max_collisions: int = 0  # collisions: allowed contact episodes per run
     max_saturation_time: float = 0.0  # [s] wheel_limit: time commanding beyond the limit, per run
+    # reach: how a run's credit splits (sandbox/grading/rubric.py); the shares sum to 1
+    position_share: float = 0.6  # full within the position tolerance, linear to 0 at zero_at × it
+    heading_share: float = 0.3  # the same curve on |η|, times the position credit
+    time_share: float = 0.1  # reached runs: full up to par_time × the time limit, linear to 0 at it
+    zero_at: float = 5.0  # × the tolerance: no credit for a final error this large
+    par_time: float = 0.5  # × the time limit
 
 
 @dataclass(frozen=True)
@@ -268,11 +275,13 @@ class _Reader(FieldReader):
 
 _LAB_KEYS = {"number", "title", "summary", "robot", "true_pose", "student", "run", "courses", "tests"}
 _SET_KEYS = {"kind", "entry", "runs", "random", "true_pose", "time_limit", "position_tolerance", "heading_tolerance",
-             "encoder_noise", "seed", "planner", "planner_seed", "stop_time", "robot", "commands"}
+             "encoder_noise", "seed", "planner", "planner_seed", "stop_time", "settle_time", "robot", "commands"}
 _RUN_KEYS = {"world", "start", "goal", "robot", "label", "commands"}
 _RANDOM_KEYS = {"world", "count", "seed", "low", "high"}
 _TEST_KEYS = {"name", "check", "points", "hidden", "description", "hint", "function", "cases", "seed", "courses",
-              "position_tolerance", "heading_tolerance", "max_ratio", "max_collisions", "max_saturation_time"}
+              "position_tolerance", "heading_tolerance", "max_ratio", "max_collisions", "max_saturation_time",
+              "position_share", "heading_share", "time_share", "zero_at", "par_time"}
+_SHARE_KEYS = ("position_share", "heading_share", "time_share")
 
 
 def _course(read: _Reader, world: World, where: str, robot: str, label: str, start: Pose | None = None,
@@ -376,7 +385,37 @@ def _read_course_set(read: _Reader, name: str, value: Any, lab_robot: str, lab_t
         planner=read.string(t.get("planner", "RRTConnect"), f"{where}.planner"),
         planner_seed=read.integer(t.get("planner_seed", 0), f"{where}.planner_seed"),
         stop_time=read.number(t.get("stop_time", 0.3), f"{where}.stop_time", nonnegative=True),
+        settle_time=_settle_time(read, t, where, kind),
     )
+
+
+def _settle_time(read: _Reader, t: Mapping[str, Any], where: str, kind: str) -> float:
+    if "settle_time" not in t:
+        return 0.5
+    if kind not in ("controller", "waypoints"):
+        raise read.fail(f"{where}.settle_time", f"only controller and waypoints courses settle; this one is {kind}")
+    return read.number(t["settle_time"], f"{where}.settle_time", nonnegative=True)
+
+
+def _rubric(read: _Reader, t: Mapping[str, Any], where: str, check: str) -> dict[str, float]:
+    """A reach test's credit split (position, heading, time shares; zero_at; par_time)."""
+    given = [key for key in _SHARE_KEYS + ("zero_at", "par_time") if key in t]
+    if not given:
+        return {}
+    if check != "reach":
+        raise read.fail(f"{where}.{given[0]}", f"only reach tests split their credit; this is a {check} test")
+    kw = {key: read.number(t[key], f"{where}.{key}", nonnegative=True) for key in given}
+    defaults = TestSpec("", "", 1.0)
+    shares = [kw.get(key, getattr(defaults, key)) for key in _SHARE_KEYS]
+    if abs(sum(shares) - 1.0) > 1e-9:
+        field = next(k for k in given if k in _SHARE_KEYS)
+        raise read.fail(f"{where}.{field}", f"expected position_share + heading_share + time_share = 1, got "
+                                            f"{' + '.join(f'{v:g}' for v in shares)} = {sum(shares):g}")
+    if kw.get("zero_at", 5.0) <= 1.0:
+        raise read.fail(f"{where}.zero_at", f"expected a number above 1 (× the tolerance), got {kw['zero_at']:g}")
+    if not 0.0 < kw.get("par_time", 0.5) <= 1.0:
+        raise read.fail(f"{where}.par_time", f"expected a fraction of the time limit in (0, 1], got {kw['par_time']:g}")
+    return kw
 
 
 def _read_test(read: _Reader, value: Any, index: int, sets: Mapping[str, CourseSet], functions: Sequence[str],
@@ -417,6 +456,7 @@ def _read_test(read: _Reader, value: Any, index: int, sets: Mapping[str, CourseS
     if "max_saturation_time" in t:
         kw["max_saturation_time"] = read.number(t["max_saturation_time"], f"{where}.max_saturation_time",
                                                 nonnegative=True)
+    kw.update(_rubric(read, t, where, check))
     hidden = force_hidden or read.boolean(t.get("hidden", False), f"{where}.hidden")
     return TestSpec(name=name, check=check, points=read.number(t["points"], f"{where}.points", positive=True),
                     hidden=hidden, **kw)
