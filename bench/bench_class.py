@@ -1,16 +1,18 @@
 """Cost of grading where a class is: failing submissions, and a whole class of them.
 
-(a) One failing lab-3 submission (tests/corpus/lab3_rocking.py: α and η fight, most runs fail)
-    graded by ``grade_submission`` on the whole lab (35 runs, hidden ones included), isolation
-    included: with the default figures (the worst failed run of each failed test), and without.
-    The lab-3 reference graded the same way in the same run is the yardstick (the ratio).
+(a) Failing lab-3 submissions from tests/corpus/ (η flipped and atan; a stop radius wider than
+    the tolerance; a robot that never moves; α and η rocking, the slowest: it keeps creeping
+    closer, so its runs go to the limit) graded by ``grade_submission`` on the whole lab (35 runs,
+    hidden ones included), isolation included: with the default figures (the worst failed run of
+    each failed test), and without. The lab-3 reference graded the same way in the same run is
+    the yardstick (the ratio).
 (b) A class of N lab-3 submissions (default 100) graded by ``grade_batch(jobs=2)`` with the
     default figures: half right (the reference, and the corpus's good-but-slow), a third partly
     right (the corpus's controllers with one or two mistakes), the rest broken (never moves, a
     syntax error, raises, returns NaN). Prints the wall time, the time per submission, and the
     slowest.
 
-    .venv/bin/python bench/bench_class.py [--class-size 100] [--jobs 2] [--repeats 3]
+    .venv/bin/python bench/bench_class.py [--class-size 100] [--jobs 2] [--repeats 1]
     .venv/bin/python bench/bench_class.py --quick      # one grading each, a class of 4 (a smoke test)
 
 Targets (issue 16): (a) ≤ 5 s; (b) ≤ 3 minutes on 2 cores. Nothing here asserts a time.
@@ -37,7 +39,7 @@ from sandbox.labs import load_lab  # noqa: E402
 
 CORPUS = ROOT / "tests" / "corpus"
 MISTAKES = ROOT / "tests" / "mistakes"
-FAILING = CORPUS / "lab3_rocking.py"
+FAILING = ("lab3_eta_flipped_atan", "lab3_stop_short", "lab3_never_moves", "lab3_rocking")
 RIGHT = ("solution", "lab3_good_but_slow")
 PARTLY = ("lab3_eta_flipped_atan", "lab3_eta_dropped_clip", "lab3_book_alpha_constant_speed", "lab3_stop_short",
           "lab3_rocking", "lab3_full_speed_circles", "lab3_position_only", "lab3_full_axle_no_slowdown",
@@ -56,25 +58,25 @@ def timed(fn, repeats: int) -> tuple[float, float]:
     return times[0], statistics.median(times)
 
 
-def one_failing(repeats: int, folder: Path) -> None:
+def one_failing(repeats: int, folder: Path, names: tuple[str, ...]) -> None:
     lab = load_lab(3)
-    reference = lab.solution_path
-    ref_first, ref = timed(lambda: grade_submission(lab, reference), repeats)
-    bare_first, bare = timed(lambda: grade_submission(lab, FAILING), repeats)
-    figs = []
+    _, ref = timed(lambda: grade_submission(lab, lab.solution_path), repeats)
+    record = grade_submission(lab, lab.solution_path)
+    print(f"(a) failing lab-3 submissions, 35 runs each, isolation {record['isolation'].split(' (')[0]}, "
+          f"median of {repeats}; target ≤ 5 s")
+    print(f"    {'reference (yardstick)':34} {ref:6.2f} s            score {record['score']:g}")
+    for name in names:
+        path = CORPUS / f"{name}.py"
+        _, bare = timed(lambda: grade_submission(lab, path), repeats)
+        drawn = []
 
-    def with_figures():
-        record = grade_submission(lab, FAILING, figures_dir=folder / f"figures{len(figs)}")
-        figs.append(sum(len(t["figures"]) for t in record["tests"]))
-    fig_first, fig = timed(with_figures, repeats)
-    record = grade_submission(lab, FAILING)
-    runs = 35
-    print(f"(a) one failing lab-3 submission ({FAILING.name}: {record['score']:g}/{record['max_score']:g}), "
-          f"{runs} runs, isolation {record['isolation']}, median of {repeats}")
-    print(f"    reference (yardstick)        {ref:6.2f} s  (first {ref_first:.2f} s)")
-    print(f"    failing, no figures          {bare:6.2f} s  (first {bare_first:.2f} s)  {bare / ref:.2f}× the reference")
-    print(f"    failing, default figures     {fig:6.2f} s  (first {fig_first:.2f} s)  {fig / ref:.2f}× the reference, "
-          f"{figs[-1]} figure(s)   target ≤ 5 s")
+        def with_figures():
+            graded = grade_submission(lab, path, figures_dir=folder / f"figures{len(drawn)}")
+            drawn.append((graded["score"], sum(len(t["figures"]) for t in graded["tests"])))
+        _, fig = timed(with_figures, repeats)
+        score, figures = drawn[-1]
+        print(f"    {name:34} {bare:6.2f} s no figures ({bare / ref:.2f}×), {fig:6.2f} s with {figures} "
+              f"figure(s) ({fig / ref:.2f}×)  score {score:g}")
 
 
 def make_class(folder: Path, size: int) -> Path:
@@ -109,14 +111,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--class-size", type=int, default=100)
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--quick", action="store_true", help="one grading each and a class of 4")
     args = parser.parse_args(argv)
     if args.quick:
         args.class_size, args.repeats = 4, 1
     print(f"isolation: {'bwrap' if bwrap_status()[0] else 'rlimits'}; load average {os.getloadavg()[0]:.1f}")
     with tempfile.TemporaryDirectory(prefix="bench-class-") as tmp:
-        one_failing(args.repeats, Path(tmp))
+        names = FAILING[:1] if args.quick else FAILING
+        one_failing(args.repeats, Path(tmp), names)
         a_class(args.class_size, args.jobs, Path(tmp))
     return 0
 

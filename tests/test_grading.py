@@ -363,8 +363,9 @@ def test_hostile_submission_is_graded_without_harm(name, mode, tmp_path, hidden,
         "@RESULTS@": str(results), "@GRADER_DIR@": str(grader_dir)})
 
     # A memory bomb must meet the memory limit, not the clock: filling 320 MB of pages can take
-    # longer than FAST's half second on a loaded machine, so it gets a roomier call limit.
-    limits = Limits(call_wall_s=10.0) if "memory" in name else FAST
+    # longer than FAST's half second on a loaded machine, so it gets a roomier call limit; so does
+    # the ten-million-value reply, which must meet the size check (building it takes time too).
+    limits = Limits(call_wall_s=10.0) if "memory" in name or "huge" in name else FAST
     record = grade(LABS[number], path, limits=limits, isolation=mode, hidden_dir=hidden if number == 3 else None)
 
     # it finishes, earns no more than it honestly did, and one line says why
