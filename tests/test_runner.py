@@ -1,7 +1,6 @@
 """The runner's goal criterion (come to rest within the tolerance and stay) and its early stop."""
 
 import dataclasses
-import math
 
 import pytest
 
