@@ -442,10 +442,11 @@ def _figures_of(record, report_text, folder):
             assert f"figure: {figure}" in report_text
             figures.add(figure)
         assert len(t["viewers"]) == len(t["figures"])  # a step-through page beside each figure
-        # every run is in the record; a failed one points at its own figure and page
-        failed = [r for r in t["runs"] if not r["passed"]]
-        assert len(t["runs"]) == t["cases"] and [r["figure"] for r in failed] == t["figures"]
-        assert [r["viewer"] for r in failed] == t["viewers"] and all(r["robot"] == "e-puck" for r in t["runs"])
+        # every run is in the record; a drawn one (always a failed one) points at its own figure and page
+        drawn = [r for r in t["runs"] if "figure" in r]
+        assert len(t["runs"]) == t["cases"] and [r["figure"] for r in drawn] == t["figures"]
+        assert [r["viewer"] for r in drawn] == t["viewers"] and not any(r["passed"] for r in drawn)
+        assert all(r["robot"] == "e-puck" for r in t["runs"])
         for page in t["viewers"]:
             assert page.endswith(".html") and Path(page).stat().st_size > 1000 and f"viewer: {page}" in report_text
     return figures
@@ -462,6 +463,7 @@ def test_all_figures_draws_every_failed_run_once(tmp_path, no_scaling_tiny):
     assert not tests["wheel_limit"]["passed"] and tests["no_collisions"]["passed"]
     for t in record["tests"]:
         assert len(t["figures"]) == (0 if t["passed"] else t["cases"] - t["cases_passed"])  # one per failed run
+        assert all("figure" in r for r in t["runs"] if not r["passed"])
     figures = _figures_of(record, text_report(record), tmp_path / "figures" / "lab3_no_scaling")
     # a run that failed two tests is drawn once, and listed in both
     assert len(figures) == len(tests["wheel_limit"]["figures"]) == 3

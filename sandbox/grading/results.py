@@ -14,11 +14,13 @@ def _number(value: float, digits: int) -> float | None:
     return round(float(value), digits) if math.isfinite(value) else None
 
 
-def run_record(run: LabRun, passed: bool) -> dict:
+def run_record(run: LabRun, passed: bool, credit: float | None = None) -> dict:
     """One closed-loop run in a report, every run of every test (text reports may fold them):
-    its label, course set, world, robot, outcome, final ρ [m] and η [rad], time [s]."""
+    its label, course set, world, robot, outcome, final ρ [m] and η [rad], time [s], and the
+    credit in [0, 1] the rubric gave it."""
     record = {"label": run.course.label, "course": run.course_set.name, "world": run.course.world.name,
-              "robot": run.course.robot.name, "passed": bool(passed)}
+              "robot": run.course.robot.name, "passed": bool(passed),
+              **({"credit": credit} if credit is not None else {})}
     result = run.result
     if result is None:
         return {**record, "outcome": "error", "error": run.error, "rho": None, "eta": None, "time": None}
@@ -55,7 +57,8 @@ class TestResult:
                 "passed": self.passed, "feedback": self.feedback, "hint": self.hint, "hidden": self.hidden,
                 "description": self.description, "cases": self.cases, "cases_passed": self.cases_passed,
                 "mistakes": list(self.mistakes),
-                "runs": [run_record(run, ok) for run, ok in zip(self.runs, self.run_passed)]}
+                "runs": [run_record(run, ok, credit) for run, ok, credit in
+                         zip(self.runs, self.run_passed, self.run_credit or (None,) * len(self.runs))]}
 
 
 @dataclass(frozen=True)
