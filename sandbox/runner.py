@@ -18,7 +18,8 @@ from .sim import Observation, Simulation
 from .trajectory import Trajectory
 from .world import World
 
-__all__ = ["RunResult", "goal_reached", "run_controller"]
+__all__ = ["GIVE_UP_AT_REST", "GIVE_UP_NO_PROGRESS", "GIVE_UP_PINNED", "REST_FRACTION", "RunResult", "controller_phase",
+           "goal_reached", "run_controller"]
 
 
 #: A wheel is at rest below this fraction of its speed limit (commanded and measured).

@@ -33,6 +33,8 @@ from ..labs import robot_dict
 from ..robots import Robot
 from .protocol import created
 
+__all__ = ["DIAGNOSED_KINDS", "Diagnosis", "MOTION", "NAMES", "Prober", "Reply", "SLOWER", "diagnose", "probe_robot"]
+
 TAU = 2.0 * math.pi
 
 #: Which closed-loop checks a mistake can make fail (a diagnosis is attached to those).

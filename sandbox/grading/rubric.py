@@ -23,6 +23,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+__all__ = ["NOTHING", "PROGRESS_FRACTION", "UNSETTLED", "ReachShares", "RunCredit", "error_credit", "made_progress",
+           "reach_credit", "time_credit"]
+
 #: The most a run that did not come to rest in the goal earns of the position and heading parts.
 UNSETTLED = 0.8
 #: A run made real progress when it ended at most this fraction of its start distance from the goal.
