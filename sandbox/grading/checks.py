@@ -18,7 +18,8 @@ from pathlib import Path
 
 from ..labs import (InProcessSubmission, Lab, LabError, LabRun, fit_lab, load_lab, run_course, submission_for,
                     with_hidden)
-from .closed_loop import closed_loop_test
+from . import obstacles, paths
+from .closed_loop import closed_loop_test, judged_test
 from .diagnosis import DIAGNOSED_KINDS, diagnose
 from .function_checks import FUNCTION_CHECKS, function_test
 from .protocol import filename_of, load_error_of
@@ -26,6 +27,10 @@ from .results import LabReport, TestResult
 
 __all__ = ["FUNCTION_CHECKS", "InProcessSubmission", "LabReport", "TestResult", "check_lab", "check_supported",
            "run_checks"]
+
+
+#: Course kinds whose runs have their own judge (lab 5's obstacles, lab 6's maps): (evaluate, summaries).
+JUDGES = {"obstacles": (obstacles.evaluate, obstacles.SUMMARIES), "map": (paths.evaluate, paths.SUMMARIES)}
 
 
 def check_supported(lab: Lab) -> None:
@@ -79,8 +84,15 @@ def run_checks(lab: Lab | int | str, submission, include_hidden: bool = False,
             runs_of(spec.courses)
     found = _diagnoses(lab, submission, cache)
     for k, spec in enumerate(specs):
-        if spec.check != "function":
+        if spec.check == "function":
+            continue
+        judge = JUDGES.get(lab.course_set(spec.courses).kind)
+        if judge is None:
             done[k] = closed_loop_test(spec, runs_of(spec.courses), lab.signatures, found)
+        else:
+            evaluate, summaries = judge
+            done[k] = judged_test(spec, runs_of(spec.courses), submission, lab.signatures, evaluate,
+                                  summaries[spec.check])
     return LabReport(lab, filename, tuple(done[k] for k in range(len(specs))), None, skipped)
 
 

@@ -8,6 +8,7 @@ one that explains it."""
 from __future__ import annotations
 
 import math
+from collections import Counter
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -220,3 +221,36 @@ def closed_loop_test(spec: TestSpec, runs: Sequence[LabRun], signatures: Mapping
                       feedback="\n".join(lines), hint=hint, hidden=spec.hidden, description=spec.description,
                       cases=n, cases_passed=passed, mistakes=tuple(d.name for d in named), runs=tuple(runs),
                       run_passed=tuple(bool(ok) for ok, _, _, _ in outcomes), run_credit=credit)
+
+
+def judged_test(spec: TestSpec, runs: Sequence[LabRun], submission, signatures: Mapping[str, str] | None,
+                judge, summary: str) -> TestResult:
+    """A closed-loop test whose runs have their own judge (labs 5 and 6): ``judge(spec, run,
+    submission, signatures)`` → (passed, text, hint, mistake); credit by the fraction of runs
+    that pass; recognised mistakes are listed in the result and lead the hint."""
+    outcomes = [tuple(judge(spec, run, submission, signatures)) for run in runs]
+    mistakes = Counter(o[3] for o in outcomes if not o[0] and o[3])
+    n, passed = len(outcomes), sum(bool(o[0]) for o in outcomes)
+    lines = [summary.format(passed=passed, n=n)]
+    failures = [(run, o[1], o[2]) for run, o in zip(runs, outcomes) if not o[0]]
+    groups: dict[str, list[str]] = {}
+    for run, text, _ in failures:
+        label = _run_label(run)
+        detail = text[len(label) + 2:] if text.startswith(label + ": ") else text
+        groups.setdefault(detail, []).append(label)
+    for shown, (detail, labels) in enumerate(groups.items()):
+        if shown == 3:
+            lines.append(f"… and {sum(len(v) for v in list(groups.values())[3:])} more")
+            break
+        where = labels[0] if len(labels) == 1 else (f"all {n} runs" if len(labels) == n else
+                                                    f"{len(labels)} runs ({', '.join(labels[:3])}{', …' if len(labels) > 3 else ''})")
+        lines.append(f"{where}: {detail}")
+    top = tuple(name for name, _ in mistakes.most_common())
+    if top:
+        lines.append("recognised mistake: " + ", ".join(f"{name} ({mistakes[name]} of {n - passed} failed runs)"
+                                                        for name in top))
+    hint = failures[0][2] if failures else None
+    return TestResult(name=spec.name, check=spec.check, score=round(spec.points * passed / n, 2) if n else 0.0,
+                      max_score=spec.points, passed=passed == n, feedback="\n".join(lines), hint=hint,
+                      hidden=spec.hidden, description=spec.description, cases=n, cases_passed=passed,
+                      mistakes=top, runs=tuple(runs), run_passed=tuple(bool(o[0]) for o in outcomes))

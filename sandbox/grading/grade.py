@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import InputError
@@ -73,6 +73,12 @@ def submission_digest(path: Path) -> str:
     return digest.hexdigest()
 
 
+def lab_limits(lab) -> Limits:
+    """The isolation limits for a lab: the defaults, with what its ``[limits]`` table raises."""
+    names = {"call_seconds": "call_wall_s", "total_seconds": "total_wall_s", "cpu_seconds": "cpu_s"}
+    return replace(Limits(), **{names[key]: value for key, value in lab.limits.items()})
+
+
 def grade_submission(lab, submission: str | Path, hidden_dir: str | Path | None = None,
                      isolation: str = "auto", figures_dir: str | Path | None = None,
                      videos: bool = False, limits: Limits | None = None, robot: str | None = None,
@@ -107,7 +113,7 @@ def grade_report(lab, submission: str | Path, hidden_dir: str | Path | None = No
         lab = with_hidden(lab, hidden_dir)
     name = submission_name(path)
     try:
-        with IsolatedSubmission(path, limits or Limits(), isolation, forbidden=forbidden,
+        with IsolatedSubmission(path, limits or lab_limits(lab), isolation, forbidden=forbidden,
                                 trusted=trusted) as student:
             report = run_checks(lab, student, include_hidden=True, robot=robot)
             isolation_used = student.isolation_used

@@ -205,3 +205,93 @@ def describe(trajectory: Trajectory, world: World, robot: Robot) -> str:
             f"reversals/s, {100 * scrape_share(trajectory, world, robot):.0f}% of the time scraping, "
             f"{100 * retraced_share(trajectory, robot):.0f}% of the driving over ground already covered")
 
+
+
+# --- the checks ----------------------------------------------------------------------------------
+
+_probe_cache: dict[tuple[int, str], tuple[object, dict[str, bool]]] = {}
+
+
+def probes(submission, run) -> dict[str, bool]:
+    """Both probes' answers for a submission and robot (asked once: the answers are cached)."""
+    from ..labs import robot_dict
+
+    robot = run.course.robot
+    key = (id(submission), robot.name)
+    cached = _probe_cache.get(key)
+    if cached is None or cached[0] is not submission:
+        entry = run.course_set.entry
+        data = robot_dict(robot)
+        answers = {"ignores_bump": probe_ignores_bump(submission, entry, robot, data),
+                   "wrong_frame": probe_wrong_frame(submission, entry, robot, data)}
+        _probe_cache.clear()  # one submission at a time; do not keep old ones alive
+        _probe_cache[key] = cached = (submission, answers)
+    return cached[1]
+
+
+def _failure(run, submission) -> tuple[str, str]:
+    """(hint, mistake) for a run that did not do what the test asked."""
+    result = run.result
+    mistake = diagnose(result.trajectory, run.course.world, run.course.robot, result.outcome, probes(submission, run))
+    if mistake:
+        return MISTAKES[mistake], mistake
+    if run.gave_up_at is not None:
+        return ("the robot gave up on a goal it could have reached: give up only when you are back at the hit point "
+                "after going all the way round the obstacle"), ""
+    return "watch the run step by step (sandbox lab run 5 … --step) to see where it goes wrong", ""
+
+
+def evaluate(spec, run, submission, signatures=None) -> tuple[bool, str, str | None, str]:
+    """Lab 5's judgement of one run for a test: (passed, text, hint, mistake)."""
+    from .closed_loop import evaluate as closed_loop_evaluate
+
+    label = run.course.label
+    if run.error is not None or spec.check in ("wheel_limit", "collisions"):
+        ok, _, text, hint = closed_loop_evaluate(spec, run, signatures)
+        return ok, text, hint, ""
+    result = run.result
+    trajectory = result.trajectory
+    if spec.check == "reach":
+        ok = result.reached
+        hint, mistake = (None, "") if ok else _failure(run, submission)
+        return ok, f"{label}: {result.message}", hint, mistake
+    if spec.check == "bumps":
+        count = bump_episodes(trajectory)
+        ok = count <= spec.max_bumps
+        text = f"{label}: {count} bump episode(s) (allowed {spec.max_bumps})"
+        hint, mistake = (None, "") if ok else _failure(run, submission)
+        return ok, text, hint, mistake
+    if spec.check == "path_length":
+        if not result.reached:
+            hint, mistake = _failure(run, submission)
+            return False, f"{label}: did not reach the goal, so the path does not count ({result.message})", hint, mistake
+        driven, shortest = trajectory.path_length, run.shortest
+        ratio = driven / shortest if shortest > 0 else math.inf
+        ok = ratio <= spec.max_ratio
+        text = (f"{label}: drove {driven:.2f} m, {ratio:.2f}× the shortest path's {shortest:.2f} m "
+                f"(allowed {spec.max_ratio:g}×)")
+        hint, mistake = (None, "") if ok else _failure(run, submission)
+        if not ok and not mistake:
+            hint = ("a long way round: follow the obstacle closely, leave it as soon as Bug2's rule allows, and "
+                    "drive straight at the goal once you have left it")
+        return ok, text, hint, mistake
+    if spec.check == "gives_up":
+        limit = run.course_set.time_limit_for(run.course)
+        if run.gave_up_at is not None:
+            return True, f"{label}: gave up at {run.gave_up_at:.1f} s (limit {limit:g} s)", None, ""
+        if result.reached:
+            return False, f"{label}: reached a goal that cannot be reached?! ({result.message})", None, ""
+        hint, mistake = _failure(run, submission)
+        if mistake in ("", "leaves_too_early"):
+            mistake = mistake or "endless"
+            hint = MISTAKES["endless"]
+        return False, f"{label}: did not give up within the {limit:g} s limit ({result.message})", hint, mistake
+    raise ValueError(f"lab 5 has no check {spec.check!r}")
+
+
+SUMMARIES = {
+    "reach": "{passed} of {n} runs reached the goal",
+    "bumps": "{passed} of {n} runs with few bump episodes",
+    "path_length": "{passed} of {n} runs reached the goal on a path close to the shortest",
+    "gives_up": "{passed} of {n} runs gave up on the unreachable goal in time",
+}

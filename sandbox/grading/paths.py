@@ -287,3 +287,109 @@ def waypoints_of(course: MapCourse, cells) -> list[tuple[float, float]]:
     else:
         points = [(goal.x, goal.y)]
     return points
+
+
+# --- the checks ----------------------------------------------------------------------------------
+
+
+def _search_failure(name: str, answer: SearchAnswer, signatures) -> tuple[str, str]:
+    """(text, hint) for a search that did not give a usable answer."""
+    from .function_checks import signature, text_hint
+
+    return answer.error or "", text_hint(answer.error or "", signature(name, signatures))
+
+
+def evaluate(spec, run, submission, signatures=None) -> tuple[bool, str, str | None, str]:
+    """Lab 6's judgement of one course for a test: (passed, text, hint, mistake)."""
+    label = run.course.label
+    answers = run.answers
+    if answers is None:
+        return False, f"{label}: {run.error}", DEFAULT_HINT, ""
+    course = answers.course
+    check = spec.check
+    if check == "drive":
+        if run.result is None:
+            from .function_checks import text_hint
+
+            problem = answers.drive_error or run.error or ""
+            return False, f"{label}: nothing to drive ({problem})", text_hint(problem, DEFAULT_HINT), ""
+        result = run.result
+        ok = result.reached and result.collisions == 0
+        hint = None if ok else ("the follower could not drive your path cleanly: check that smooth keeps every leg in "
+                                "sight of free cells (the smooth test shows which one)")
+        return ok, f"{label}: {result.message}", hint, ""
+    if check == "smoothing":
+        if answers.smooth_error:
+            from .function_checks import signature, text_hint
+
+            return False, f"{label}: {answers.smooth_error}", text_hint(answers.smooth_error,
+                                                                        signature("smooth", signatures)), ""
+        verdict = judge_smoothed(course, course.optimum.cells, answers.smoothed_optimum)
+        ok = verdict.valid and verdict.ratio <= spec.max_ratio
+        raw = len(course.optimum.cells)
+        text = (f"{label}: {raw} → {len(answers.smoothed_optimum)} cells, {verdict.length:.3f} m = {verdict.ratio:.3f}× "
+                f"the shortest path's {course.yardstick:.3f} m (allowed {spec.max_ratio:g}×)")
+        if not verdict.valid:
+            text += f"; {verdict.problem}"
+        mistake = verdict.mistakes[0] if verdict.mistakes else ""
+        hint = None if ok else (MISTAKES[mistake] if mistake else
+                                ("shortcut further: from each kept cell jump to the farthest later cell in sight"
+                                 if verdict.valid else "return the cells you keep, start and goal included, as [row, col]"))
+        return ok, text, hint, mistake
+    if check == "fewer_expansions":
+        a, d = answers.searches.get("astar"), answers.searches.get("dijkstra")
+        for name, answer in (("astar", a), ("dijkstra", d)):
+            if answer is None or not answer.ok:
+                text, hint = _search_failure(name, answer or SearchAnswer(None, None, f"{name} is missing"), signatures)
+                return False, f"{label}: {text}", hint, ""
+        ok = a.expanded < d.expanded
+        text = f"{label}: A* expanded {a.expanded} cells, Dijkstra {d.expanded}"
+        hint = None if ok else ("A* should expand fewer cells: order the queue by g + h, with h the octile distance to "
+                                "the goal, and count a cell once, when it is taken from the queue")
+        return ok, text, hint, ""
+    name = spec.function
+    answer = answers.searches.get(name) or SearchAnswer(None, None, f"{name} is missing")
+    if not answer.ok:
+        text, hint = _search_failure(name, answer, signatures)
+        return False, f"{label}: {text}", hint, ""
+    if check == "no_path":
+        if answer.cells is None:
+            return True, f"{label}: {name} returned None ({answer.expanded} cells expanded)", None, ""
+        return False, (f"{label}: {name} returned a path of {len(answer.cells)} cells to a goal no path reaches"), \
+            ("when the queue is empty and the goal was never taken from it, there is no path: return (None, "
+             "expanded)"), (judge_raw(course, answer.cells).mistakes or ("",))[0]
+    if answer.cells is None:
+        return False, f"{label}: {name} returned None, but a path exists ({course.optimum.length * course.grid.resolution:.3f} m)", \
+            "a path exists: check the neighbours you generate and the test that ends the search", ""
+    verdict = judge_raw(course, answer.cells)
+    mistakes = list(verdict.mistakes)
+    if verdict.valid:
+        mistakes += expansion_mistakes(course, answer)
+    if check == "grid_path":
+        ok = verdict.valid and "no_closed_set" not in mistakes
+        text = (f"{label}: {len(answer.cells)} cells, {answer.expanded} expanded"
+                + (f"; {verdict.problem}" if verdict.problem else "")
+                + (f"; more cells expanded than the {course.reachable} the search can reach" if "no_closed_set" in mistakes else ""))
+    else:
+        if name == "astar":
+            dijkstra = answers.searches.get("dijkstra")
+            other = judge_raw(course, dijkstra.cells) if dijkstra and dijkstra.ok and dijkstra.cells else None
+            mistakes += heuristic_mistakes(other, verdict)
+        ok = verdict.valid and verdict.ratio <= spec.max_ratio
+        text = (f"{label}: {verdict.length:.3f} m = {verdict.ratio:.4f}× the grid optimum's "
+                f"{course.optimum.length * course.grid.resolution:.3f} m (allowed {spec.max_ratio:g}×)"
+                + (f"; not valid: {verdict.problem}" if verdict.problem else ""))
+    mistake = next((m for m in mistakes if m), "")
+    if ok:
+        return True, text, None, ""
+    return False, text, MISTAKES[mistake] if mistake else DEFAULT_HINT, mistake
+
+
+SUMMARIES = {
+    "grid_path": "{passed} of {n} paths valid",
+    "grid_shortest": "{passed} of {n} paths as short as the optimum",
+    "fewer_expansions": "{passed} of {n} courses where A* expanded fewer cells",
+    "no_path": "{passed} of {n} unsolvable courses answered None",
+    "smoothing": "{passed} of {n} smoothed paths valid and short",
+    "drive": "{passed} of {n} smoothed paths driven to the goal without a touch",
+}

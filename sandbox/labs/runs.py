@@ -72,6 +72,9 @@ class LabRun:
     commands: tuple[tuple[float, float, float], ...] = ()  # three_commands: what the student returned
     plan: Any = None  # waypoints: the PlanResult
     waypoints: tuple[Pose, ...] = ()  # waypoints: as given to the student (θ NaN = None)
+    gave_up_at: float | None = None  # obstacles: [s] when the student set gave_up (None: never)
+    shortest: float = math.nan  # obstacles: [m] the shortest path for the footprint (inf: none)
+    answers: Any = None  # map: the student's searches and smoothing (sandbox.labs.maps.MapAnswers)
 
     @property
     def trajectory(self):
@@ -260,10 +263,11 @@ def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission
     made = created(submission.create(name, *args))
     if not made.ok:
         raise call_failure(submission, f"{name}({'robot, waypoints' if waypoints else 'robot, goal'})", made)
-    sim = _simulation(course, course_set)
+    obstacles = course_set.kind == "obstacles"  # lab 5: its own sensors (lidar where there is no IR ring)
+    sim = _simulation(course, course_set, lidar=obstacles and not robot.ir.angles)
     controller = StudentController(submission, made.value, name, course.goal,
                                    start=None if course_set.true_pose else course.start,
-                                   waypoints=waypoints, true_pose=lambda: sim.true_pose)
+                                   waypoints=waypoints, true_pose=lambda: sim.true_pose, watch_gave_up=obstacles)
     tick = itertools.count(1)
 
     def tick_hook(obs, command, ctrl) -> None:
@@ -281,7 +285,25 @@ def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission
                             position_tolerance=pos_tol, heading_tolerance=head_tol, settle_time=course_set.settle_time,
                             sim=sim,
                             on_tick=tick_hook if on_tick is not None else None, meta=meta)
-    return LabRun(course, course_set, result, plan=plan, waypoints=waypoints)
+    if not obstacles:
+        return LabRun(course, course_set, result, plan=plan, waypoints=waypoints)
+    if controller.gave_up_at is not None:
+        result = replace(result, message=f"gave up at {controller.gave_up_at:.2f} s; "
+                                         + result.message.split("; ", 1)[-1])
+    return LabRun(course, course_set, result, gave_up_at=controller.gave_up_at, shortest=shortest_path_length(course))
+
+
+_shortest_cache: dict[World, float] = {}
+
+
+def shortest_path_length(course: Course) -> float:
+    """[m] The shortest collision-free path for the robot's footprint on a course (visibility
+    graph, exact; inf when none exists), cached per process."""
+    if course.world not in _shortest_cache:
+        from ..planning_reference import shortest_path
+
+        _shortest_cache[course.world] = shortest_path(course.world, course.robot.radius).length
+    return _shortest_cache[course.world]
 
 
 def run_course(lab: Lab | int | str, courses: str | CourseSet | None = None, index: int | Course = 0,
@@ -303,6 +325,10 @@ def run_course(lab: Lab | int | str, courses: str | CourseSet | None = None, ind
             return _open_loop_run(lab, course, course_set, submission, odometry, seed, on_tick, strict)
         if course_set.kind == "three_commands":
             return _three_command_run(lab, course, course_set, submission, seed, on_tick, strict)
+        if course_set.kind == "map":
+            from .maps import map_run
+
+            return map_run(lab, course, course_set, submission, seed, on_tick, strict)
         return _closed_loop_run(lab, course, course_set, submission, seed, on_tick, strict)
     except SpecError:
         raise  # the course's fault: never charged to the student as a failed run

@@ -10,7 +10,7 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Mapping, Sequence
@@ -36,17 +36,30 @@ COURSE_KINDS: Mapping[str, str] = MappingProxyType({
     "three_commands": "three_commands",  # the student's three commands, played back
     "controller": "Controller",  # the student's feedback controller, closed loop
     "waypoints": "WaypointController",  # the student's waypoint state machine on planned waypoints
+    "obstacles": "Controller",  # the student's controller among unknown obstacles, on its own sensors (lab 5)
+    "map": "",  # the student's grid searches on the course's occupancy grid, the result driven (lab 6)
 })
 
 #: Which course kinds each check can be run on ("" = a pure-function check, no course).
 CHECK_KINDS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "function": (),
     "odometry": ("open_loop",),
-    "reach": ("three_commands", "controller", "waypoints"),
-    "wheel_limit": ("three_commands", "controller", "waypoints"),
-    "collisions": ("open_loop", "three_commands", "controller", "waypoints"),
-    "path_length": ("waypoints",),
+    "reach": ("three_commands", "controller", "waypoints", "obstacles"),
+    "wheel_limit": ("three_commands", "controller", "waypoints", "obstacles"),
+    "collisions": ("open_loop", "three_commands", "controller", "waypoints", "obstacles"),
+    "path_length": ("waypoints", "obstacles"),
+    "bumps": ("obstacles",),  # at most max_bumps bump episodes per run
+    "gives_up": ("obstacles",),  # an unreachable goal: gave_up set within the time limit
+    "grid_path": ("map",),  # the function's path is valid on the grid and in the world
+    "grid_shortest": ("map",),  # … and at most max_ratio × the grid optimum
+    "fewer_expansions": ("map",),  # astar expands fewer cells than dijkstra
+    "no_path": ("map",),  # the function answers None on an unsolvable course
+    "smoothing": ("map",),  # smooth: fewer cells, in sight, ≤ max_ratio × the shortest path
+    "drive": ("map",),  # the smoothed A* path driven by the reference follower: reached, no collision
 })
+
+#: Checks that test one named student function (``function`` in the test's table).
+FUNCTION_KEYED = frozenset({"function", "odometry", "grid_path", "grid_shortest", "no_path"})
 
 #: What an odometry function is given each tick of an open-loop run, by the name lab.toml uses.
 ODOMETRY_INPUTS: Mapping[str, str] = MappingProxyType({
@@ -114,6 +127,7 @@ class CourseSet:
     planner_seed: int = 0  # waypoints: its seed (plans are deterministic)
     stop_time: float = 0.3  # [s] three_commands: the robot stands still this long between commands
     settle_time: float = 0.5  # [s] controller, waypoints: at rest in the goal this long to have reached it
+    resolution: float = 0.01  # [m] map: the occupancy grid's cell size
 
     def time_limit_for(self, course: Course) -> float:
         return course.world.settings.time_limit if self.time_limit is None else self.time_limit * course.time_scale
@@ -152,6 +166,7 @@ class TestSpec:
     time_share: float = 0.1  # reached runs: full up to par_time × the time limit, linear to 0 at it
     zero_at: float = 5.0  # × the tolerance: no credit for a final error this large
     par_time: float = 0.5  # × the time limit
+    max_bumps: int = 3  # bumps: bump episodes allowed per run
 
 
 @dataclass(frozen=True)
@@ -175,6 +190,7 @@ class Lab:
     course_sets: Mapping[str, CourseSet]
     tests: tuple[TestSpec, ...]
     source: str
+    limits: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))  # LIMIT_KEYS → [s]
 
     @property
     def readme_path(self) -> Path:
@@ -273,14 +289,20 @@ class _Reader(FieldReader):
             raise self.fail(where, str(exc)) from None
 
 
-_LAB_KEYS = {"number", "title", "summary", "robot", "true_pose", "student", "run", "courses", "tests"}
+_LAB_KEYS = {"number", "title", "summary", "robot", "true_pose", "student", "run", "courses", "tests", "limits"}
+
+#: ``[limits]`` of lab.toml: the isolated grader's budgets a lab may raise (its runs are long, or
+#: its functions search big grids), in seconds.
+LIMIT_KEYS = ("call_seconds", "total_seconds", "cpu_seconds")
 _SET_KEYS = {"kind", "entry", "runs", "random", "true_pose", "time_limit", "position_tolerance", "heading_tolerance",
-             "encoder_noise", "seed", "planner", "planner_seed", "stop_time", "settle_time", "robot", "commands"}
+             "encoder_noise", "seed", "planner", "planner_seed", "stop_time", "settle_time", "robot", "commands",
+             "resolution"}
 _RUN_KEYS = {"world", "start", "goal", "robot", "label", "commands"}
 _RANDOM_KEYS = {"world", "count", "seed", "low", "high"}
 _TEST_KEYS = {"name", "check", "points", "hidden", "description", "hint", "function", "cases", "seed", "courses",
               "position_tolerance", "heading_tolerance", "max_ratio", "max_collisions", "max_saturation_time",
-              "position_share", "heading_share", "time_share", "zero_at", "par_time"}
+              "position_share", "heading_share", "time_share", "zero_at", "par_time",
+              "max_bumps"}
 _SHARE_KEYS = ("position_share", "heading_share", "time_share")
 
 
@@ -386,6 +408,7 @@ def _read_course_set(read: _Reader, name: str, value: Any, lab_robot: str, lab_t
         planner_seed=read.integer(t.get("planner_seed", 0), f"{where}.planner_seed"),
         stop_time=read.number(t.get("stop_time", 0.3), f"{where}.stop_time", nonnegative=True),
         settle_time=_settle_time(read, t, where, kind),
+        resolution=read.number(t.get("resolution", 0.01), f"{where}.resolution", positive=True),
     )
 
 
@@ -426,7 +449,7 @@ def _read_test(read: _Reader, value: Any, index: int, sets: Mapping[str, CourseS
     where = f"tests[{index}] '{name}'"
     check = read.string(t["check"], f"{where}.check", tuple(CHECK_KINDS))
     kw: dict[str, Any] = {}
-    if check in ("function", "odometry"):
+    if check in FUNCTION_KEYED:
         if "function" not in t:
             raise read.fail(f"{where}.function", f"missing; a {check} check needs the student function it tests")
         kw["function"] = read.string(t["function"], f"{where}.function")
@@ -447,7 +470,7 @@ def _read_test(read: _Reader, value: Any, index: int, sets: Mapping[str, CourseS
     for key in ("description", "hint"):
         if key in t:
             kw[key] = read.string(t[key], f"{where}.{key}")
-    for key in ("cases", "seed", "max_collisions"):
+    for key in ("cases", "seed", "max_collisions", "max_bumps"):
         if key in t:
             kw[key] = read.integer(t[key], f"{where}.{key}", 1 if key == "cases" else 0)
     for key in ("position_tolerance", "heading_tolerance", "max_ratio"):
@@ -518,11 +541,15 @@ def parse_lab(text: str, directory: Path, source: str = "<string>") -> Lab:
     if run_index >= len(sets[run_courses].runs):
         raise read.fail("run.index", f"expected an index below {len(sets[run_courses].runs)}, got {run_index}")
 
+    limits_table = read.table(data.get("limits", {}), "limits", set(), set(LIMIT_KEYS))
+    limits = {key: read.number(value, f"limits.{key}", positive=True) for key, value in limits_table.items()}
+
     return Lab(number=number, slug=directory.name, title=title, summary=summary, directory=directory, robot=robot,
                true_pose=true_pose, functions=functions, classes=classes, helpers=helpers,
                odometry=MappingProxyType(dict(odometry)), signatures=MappingProxyType(dict(signatures)),
                run_courses=run_courses,
-               run_index=run_index, course_sets=MappingProxyType(sets), tests=tests, source=source)
+               run_index=run_index, course_sets=MappingProxyType(sets), tests=tests, source=source,
+               limits=MappingProxyType(limits))
 
 
 def lab_folders(directory: Path = LABS_DIR) -> dict[int, Path]:

@@ -245,6 +245,9 @@ def robot_dict(robot: Robot) -> dict:
         "max_wheel_accel": robot.max_wheel_accel,
         "encoder_ticks_per_rev": robot.encoder_ticks_per_rev,
         "radius": robot.radius,
+        "ir_bearings": list(robot.ir.angles),  # [rad] robot frame, counter-clockwise from straight ahead
+        "ir_range": robot.ir.max_range,  # [m] from the rim; a reading this large means nothing seen
+        "lidar_range": robot.lidar_range,  # [m] from the centre
     }
 
 
@@ -273,8 +276,11 @@ class StudentController:
     """
 
     def __init__(self, submission, handle, class_name: str, goal: Pose, start: Pose | None = None,
-                 waypoints: Sequence[Pose] = (), true_pose: Callable[[], Pose] | None = None):
+                 waypoints: Sequence[Pose] = (), true_pose: Callable[[], Pose] | None = None,
+                 watch_gave_up: bool = False):
         self.submission, self.handle, self.class_name = submission, handle, class_name
+        self.watch_gave_up = watch_gave_up  # lab 5: read the object's ``gave_up`` after every step
+        self.gave_up_at: float | None = None  # [s] when ``gave_up`` became True
         self.goal = goal
         self.start = start  # given at the first tick when the course withholds the pose
         self.waypoints = tuple(waypoints)
@@ -292,6 +298,12 @@ class StudentController:
     def phase(self) -> str:
         """The waypoint driven to, as the record shows it (the student's own state is not read)."""
         return f"waypoint {self.waypoint + 1}/{len(self.waypoints)}" if self.waypoints else ""
+
+    @property
+    def done(self) -> bool | None:
+        """True once the student gave up (the runner then ends the run); None otherwise, so the
+        runner ends a run at the goal as for any controller that does not say when it is done."""
+        return True if self.gave_up_at is not None else None
 
     def _track(self, pose: Pose) -> None:
         """Advance the waypoint index the way a state machine would (for the record and the view)."""
@@ -319,7 +331,17 @@ class StudentController:
             raise call_failure(self.submission, name, result)
         self.last_command = check_command(result.value, name)
         self.ticks += 1
+        if self.watch_gave_up and self.gave_up_at is None and self._gave_up():
+            self.gave_up_at = obs.t + obs.dt
         return self.last_command
+
+    def _gave_up(self) -> bool:
+        """The object's ``gave_up`` attribute, read through the submission like every other value
+        (a method call of ``__getattribute__``: the protocol only calls). True only if it is True."""
+        result = self.submission.call_method(self.handle, "__getattribute__", "gave_up")
+        if not result.ok and result.kind not in ("exception", "missing"):
+            raise call_failure(self.submission, f"{self.class_name}.gave_up", result)
+        return result.ok and result.value is True
 
 
 def missing_message(submission, name: str) -> str:
