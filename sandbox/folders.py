@@ -19,7 +19,7 @@ __all__ = ["LABS_DIR", "PUBLIC_FILES", "WORLDS_DIR", "data_folder", "installed",
 #: ``[tool.setuptools.package-data]`` in pyproject.toml (tests/test_project.py checks). No solution.py.
 PUBLIC_FILES = {
     "worlds": ("*.toml", "*.yaml", "*.pgm", "README.md"),
-    "labs": ("README.md", "*/lab.toml", "*/README.md", "*/template.py", "*/notebook.ipynb"),
+    "labs": ("README.md", "*/lab.toml", "*/README.md", "*/template.py", "*/notebook.ipynb", "*/courses/*.toml"),
 }
 
 

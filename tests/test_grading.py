@@ -100,6 +100,9 @@ LABS = {1: load_lab(1), 2: load_lab(2), 3: SMALL3, 4: load_lab(4)}
 
 
 def grade(lab, path, limits: Limits | None = FAST, **kw) -> dict:
+    """Graded with the FAST limits, or, for a lab that raises its limits in lab.toml, with those."""
+    if limits is FAST and load_lab(lab).limits:
+        limits = None
     return grade_submission(lab, path, limits=limits, **kw)
 
 
@@ -172,7 +175,7 @@ def graded_once(lab: int, path: Path, **kw) -> dict:
 # --- references and templates ---------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("number", [1, 2, 3, 4])
+@pytest.mark.parametrize("number", [1, 2, 3, 4, 5, 6])
 def test_reference_gets_full_marks_in_isolation(number):
     lab = load_lab(number)  # the full spec, lab 3's 30 random poses included
     record = grade(number, lab.solution_path)
@@ -184,7 +187,7 @@ def test_reference_gets_full_marks_in_isolation(number):
     assert record["submission"] == "solution" and len(record["digest"]) == 64
 
 
-@pytest.mark.parametrize("number", [1, 2, 3, 4])
+@pytest.mark.parametrize("number", [1, 2, 3, 4, 5, 6])
 def test_template_gets_zero_with_not_implemented(number):
     lab = load_lab(number)
     record = grade(number, lab.template_path)

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from classic_mistakes import CLASSIC_MISTAKES
+from lab_reports import reference_report
 
 from sandbox import labs
 from sandbox.grading.checks import FUNCTION_CHECKS, InProcessSubmission, run_checks
@@ -20,7 +21,7 @@ from sandbox.runner import GIVE_UP_AT_REST, RunResult
 
 ROOT = Path(__file__).resolve().parent.parent
 MISTAKES = Path(__file__).resolve().parent / "mistakes"
-LAB_NUMBERS = (1, 2, 3, 4)
+LAB_NUMBERS = (1, 2, 3, 4, 5, 6)
 
 
 @pytest.fixture(scope="module")
@@ -31,11 +32,11 @@ def template_reports():
 # --- specs ---------------------------------------------------------------------------------------
 
 
-def test_four_labs_in_order():
+def test_six_labs_in_order():
     found = labs.list_labs()
     assert [lab.number for lab in found] == list(LAB_NUMBERS)
     assert [lab.slug for lab in found] == ["lab1_fk_odometry", "lab2_ik_three_command", "lab3_feedback",
-                                           "lab4_waypoints"]
+                                           "lab4_waypoints", "lab5_obstacles", "lab6_shortest_paths"]
     for lab in found:
         for path in (lab.readme_path, lab.template_path, lab.solution_path):
             assert path.is_file(), path
@@ -124,7 +125,7 @@ def test_random_courses_are_seeded_and_inside_the_arena():
 
 @pytest.mark.parametrize("number", LAB_NUMBERS)
 def test_reference_solution_gets_full_marks_hidden_tests_included(number):
-    report = labs.check_lab(number, include_hidden=True)
+    report = reference_report(number)
     assert report.load_error is None
     assert report.passed, report.summary()
     assert report.score == report.max_score == load_lab(number).points == 100

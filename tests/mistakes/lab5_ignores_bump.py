@@ -86,7 +86,7 @@ class Controller:
         r, d, limit = self.robot["wheel_radius"], self.robot["axle_length"], self.robot["max_wheel_speed"]
         left, right = inverse_kinematics(x_dot, theta_dot, r, d)
         scale = max(1.0, abs(left) / limit, abs(right) / limit)
-        return [left / scale, right / scale]
+        return [max(-limit, min(limit, left / scale)), max(-limit, min(limit, right / scale))]
 
     def go_to_goal(self, pose, points):
         rho = self.distance_to_goal(pose)
