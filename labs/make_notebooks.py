@@ -1,6 +1,6 @@
 """Writes the lab notebooks, ``labs/<lab>/notebook.ipynb``: this script is their source.
 
-    python labs/make_notebooks.py            # (re)write all four
+    python labs/make_notebooks.py            # (re)write all six
     python labs/make_notebooks.py --check    # exit 1 if a committed notebook differs from this script
 
 Edit the cells here, not in the .ipynb files (``tests/test_notebooks.py`` checks that the two
@@ -27,7 +27,8 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 LABS = Path(__file__).resolve().parent
 
 #: Cell tags the tests look for (``tests/test_notebooks.py``).
-TAGS = ("setup", "reference", "summary", "commands", "plan", "frame", "video", "student", "run-mine", "check")
+TAGS = ("setup", "reference", "summary", "commands", "plan", "sensors", "paths", "frame", "video", "student", "run-mine",
+        "check")
 
 VIDEO = "fps=15, speedup=8, size=(320, 240)"  # small: a few kB of MP4, rendered in well under a second
 
@@ -92,6 +93,41 @@ NOTEBOOKS = (
           "print(len(waypoints), \"waypoints:\", waypoints[:2], \"…\", waypoints[-1])\n"
           "plan_image(world, planned)"),),
     ),
+    LabNotebook(
+        5, "lab5_obstacles", "Lab 5 — Past obstacles, with nothing but the robot's own sensors",
+        "No map this time: your `Controller` knows where it is, where the goal is and what its sensors\n"
+        "say right now — the e-puck's IR ring, the TurtleBot3's lidar, the bump flag. A Bug2 state machine\n"
+        "gets it round any obstacle, or tells it (`self.gave_up = True`) that the goal cannot be reached.",
+        "The reference drives into the U-shaped trap, follows its walls out and round, and leaves them on\n"
+        "the line from the start to the goal once it is nearer the goal than where it met them.",
+        (("sensors", "## What the robot senses\n\n"
+                     "The first observation of a run on the trap course: the IR ranges (metres from the rim,\n"
+                     "along `robot[\"ir_bearings\"]`; 0.07 means nothing in sight).",
+          "import math\n"
+          "from sandbox.labs import robot_dict\n"
+          "from sandbox.sim import Simulation\n"
+          "\n"
+          "robot = robot_dict(world.robot)\n"
+          "first = Simulation(world).reset(0).as_dict()\n"
+          "for bearing, distance in zip(robot[\"ir_bearings\"], first[\"ir\"]):\n"
+          "    print(f\"{math.degrees(bearing):+6.0f}°  {distance * 100:5.1f} cm\")"),),
+    ),
+    LabNotebook(
+        6, "lab6_shortest_paths", "Lab 6 — Shortest paths on a map",
+        "You get the map — an occupancy grid, already grown by the robot's footprint — and write the\n"
+        "planner: `dijkstra`, `astar` and `smooth`. The lab-4 follower then drives your smoothed path\n"
+        "in the physics.",
+        "The reference searches the cluttered field with A*, smooths the path to a few legs, and the\n"
+        "reference follower drives it.",
+        (("paths", "## The paths on the map\n\n"
+                   "The grid path, the smoothed one, OMPL's plan and the shortest path there is, on one map\n"
+                   "(the shaded band is the growth by the footprint).",
+          "from sandbox.render.notebook import PngImage, figure_png\n"
+          "from sandbox.render.paths_figure import paths_figure, run_paths\n"
+          "\n"
+          "run = run_lab_course(lab)\n"
+          "PngImage(figure_png(paths_figure(run.answers.course.grid, run_paths(run), dpi=70)))"),),
+    ),
 )
 
 
@@ -111,7 +147,7 @@ def build_notebook(spec: LabNotebook) -> nbformat.NotebookNode:
     cells = [
         _md("intro", n, f"# {spec.title}\n\n{spec.intro}\n\n"
                         "The full challenge — the equations, what each function receives and returns, the tests —\n"
-                        "is in this folder's [README.md](README.md); the rules all four labs share are in\n"
+                        "is in this folder's [README.md](README.md); the rules all the labs share are in\n"
                         "[../README.md](../README.md)."),
         _code("setup", n,
               "from PIL import Image\n"

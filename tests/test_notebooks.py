@@ -192,6 +192,11 @@ def test_notebook_runs_headless(number, tmp_path):
         assert "solved: True" in _stream(nb, "plan")
     if number == 2:
         assert _stream(nb, "commands").count("rad/s") == 6
+    if number == 5:
+        assert _stream(nb, "sensors").count("cm") == 8  # the e-puck's eight IR sensors
+    if number == 6:
+        (paths,) = _data(nb, "paths", "image/png")
+        assert len(_png(paths)) > 10_000
 
     # your turn: the cell wrote the template; running it explains, the check scores 0 with hints
     written = tmp_path / f"my_lab{number}.py"

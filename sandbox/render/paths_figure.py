@@ -87,3 +87,24 @@ def save_paths_figure(grid: "OccupancyGrid", paths: dict[str, np.ndarray | None]
 def cell_points(grid: "OccupancyGrid", cells: Sequence[Sequence[int]] | None) -> np.ndarray | None:
     """World points [m] of a cell path's centres (None stays None)."""
     return None if cells is None else grid.centres(cells)
+
+
+def run_paths(run) -> dict[str, np.ndarray | None]:
+    """The four paths of a lab 6 run (a ``LabRun`` of a map course): the student's grid path and
+    its smoothed version (those that were driven), OMPL's plan (RRTConnect, seed 0) and the
+    shortest path for the inflation radius (visibility graph)."""
+    from ..planning import PlanningError, plan
+    from ..planning_reference import shortest_path
+
+    answers = run.answers
+    grid = answers.course.grid
+    world = grid.world
+    raw = answers.searches[answers.driven_by].cells if answers.driven_by else None
+    try:
+        planned = plan(world, seed=0)
+        ompl = planned.path if planned.solved else None
+    except PlanningError:
+        ompl = None
+    best = shortest_path(world, grid.inflation)
+    return {"grid path": cell_points(grid, raw), "smoothed": cell_points(grid, answers.driven),
+            "OMPL plan": ompl, "shortest": best.path if best.solved else None}
