@@ -424,7 +424,7 @@ def test_cli_bad_input_exits_2_with_one_line():
 
 def test_cli_list_show_and_step():
     listing = _sandbox("list")
-    assert listing.returncode == 0 and listing.stdout.count("\n") == 4 and "lab4_waypoints" in listing.stdout
+    assert listing.returncode == 0 and listing.stdout.count("\n") == 6 and "lab6_shortest_paths" in listing.stdout
     show = _sandbox("show", "2")
     assert show.returncode == 0 and "sign-convention trap" in show.stdout and "three_commands_physics" in show.stdout
     step = _sandbox("run", "3", "--step", stdin="\n\nc\n")
