@@ -18,7 +18,7 @@ import pytest
 from sandbox.gridsearch import path_length
 from sandbox.grading import paths
 from sandbox.grading.checks import run_checks
-from sandbox.labs import load_lab, run_course
+from sandbox.labs import load_lab, maps, run_course
 from sandbox.world import list_worlds, load_world
 
 LAB = load_lab(6)
@@ -43,7 +43,7 @@ def _lab_on(worlds: tuple[str, ...], tests: tuple[str, ...]):
 @pytest.mark.parametrize("name", [p.stem for p in list_worlds()])
 def test_reference_meets_the_bounds_on_every_built_in_course(name):
     reference = _reference()
-    course = paths.map_course(load_world(name))
+    course = maps.map_course(load_world(name))
     rows, start, goal = course.rows, list(course.start), list(course.goal)
     expanded = {}
     for search in (reference.dijkstra, reference.astar):
@@ -58,7 +58,7 @@ def test_reference_meets_the_bounds_on_every_built_in_course(name):
 
 def test_reference_answers_none_on_the_walled_in_goal():
     reference = _reference()
-    course = paths.map_course(load_world(LAB.directory / "courses" / "island.toml"))
+    course = maps.map_course(load_world(LAB.directory / "courses" / "island.toml"))
     assert not course.solvable and course.yardstick == math.inf
     for search in (reference.dijkstra, reference.astar):
         cells, expanded = search(course.rows, list(course.start), list(course.goal))
@@ -98,12 +98,12 @@ def test_the_smoothed_path_is_driven_to_the_goal_and_the_run_names_the_lengths()
     ([None, True], "as the number expanded"),
 ])
 def test_a_search_answer_of_the_wrong_shape_is_named(value, problem):
-    answer = paths.read_search("astar", value)
+    answer = maps.read_search("astar", value)
     assert not answer.ok and problem in answer.error and answer.error.startswith("astar returned ")
 
 
 def test_a_path_that_jumps_or_leaves_the_grid_is_invalid():
-    course = paths.map_course(load_world("doorway"))
+    course = maps.map_course(load_world("doorway"))
     optimum = list(course.optimum.cells)
     jump = optimum[:5] + optimum[8:]
     assert "not a step to one of the 8 neighbouring cells" in paths.judge_raw(course, jump).problem
@@ -117,7 +117,7 @@ def test_the_figure_shows_the_four_paths(tmp_path):
 
     from sandbox.render.paths_figure import cell_points, save_paths_figure
 
-    course = paths.map_course(load_world("doorway"))
+    course = maps.map_course(load_world("doorway"))
     reference = _reference()
     cells, _ = reference.astar(course.rows, list(course.start), list(course.goal))
     smoothed = reference.smooth(cells, course.rows)

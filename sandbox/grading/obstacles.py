@@ -26,7 +26,8 @@ from ..world import World
 
 __all__ = [
     "MISTAKES", "OSCILLATION_RATE", "RETRACED_SHARE", "SCRAPE_SHARE", "bump_episodes", "describe", "diagnose",
-    "probe_ignores_bump", "probe_wrong_frame", "retraced_share", "scrape_share", "turn_reversals_per_second",
+    "probe_ignores_bump", "probe_wrong_frame", "probes", "evaluate", "SUMMARIES", "retraced_share", "scrape_share",
+    "turn_reversals_per_second",
 ]
 
 #: The classic mistakes of lab 5, by name: the hint a student gets when one is recognised.

@@ -1,10 +1,8 @@
 """Lab 6's judgement: a student's grid paths checked on the grid, in the world and against optima.
 
-For each course the grader builds its own picture once (:func:`map_course`): the occupancy grid
-the student gets (grown by the footprint plus the world's safety margin, 1 cm cells), which cells lie
-inside an obstacle (to tell the inflated band apart), the 8-connected optimum
-(:func:`sandbox.gridsearch.grid_optimum`) and the any-angle yardstick, the visibility-graph
-shortest path for a disc of the inflation radius (:mod:`sandbox.planning_reference`).
+The grader's own picture of each course (:func:`sandbox.labs.maps.map_course`: the grid the
+student got, which cells lie inside an obstacle, the 8-connected optimum and the visibility-graph
+yardstick) is what a student's answers are held against.
 
 A raw path (``dijkstra``, ``astar``) is valid when it runs from the start cell to the goal cell
 through free cells in 8-neighbour steps that never cut a blocked cell's corner, and — the
@@ -18,19 +16,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import Any
 
-import numpy as np
+from ..gridsearch import line_of_sight, path_length
+from ..labs.maps import MapCourse, SearchAnswer
 
-from ..gridsearch import GridPath, grid_optimum, line_of_sight, path_length, reachable_cells
-from ..occupancy import DEFAULT_RESOLUTION, OccupancyGrid, occupancy_grid
-from ..world import World
-
-__all__ = [
-    "DEFAULT_HINT", "MISTAKES", "MapCourse", "PathVerdict", "SEARCH_SHAPE", "SearchAnswer", "expansion_mistakes",
-    "heuristic_mistakes", "judge_raw", "judge_smoothed", "map_course", "read_cells", "read_search", "waypoints_of",
-]
+__all__ = ["DEFAULT_HINT", "MISTAKES", "SUMMARIES", "PathVerdict", "evaluate", "expansion_mistakes",
+           "heuristic_mistakes", "judge_raw", "judge_smoothed"]
 
 #: The classic mistakes of lab 6, by name: the hint a student gets when one is recognised.
 MISTAKES: dict[str, str] = {
@@ -52,111 +43,6 @@ MISTAKES: dict[str, str] = {
 
 DEFAULT_HINT = ("the README's contract: dijkstra(grid, start, goal) and astar(grid, start, goal) return (cells, "
                 "expanded) or (None, expanded); cells run from start to goal as [row, col] pairs")
-
-
-@dataclass(frozen=True, eq=False)
-class MapCourse:
-    """What the grader knows about one course."""
-
-    world: World
-    grid: OccupancyGrid  # what the student gets
-    inside: np.ndarray  # rows × cols: True where a cell's centre is inside an obstacle (not grown)
-    start: tuple[int, int]
-    goal: tuple[int, int]
-    optimum: GridPath  # the 8-connected optimum [cells]
-    reachable: int  # free cells an 8-connected search from the start can reach
-    yardstick: float  # [m] any-angle shortest path for a disc of the inflation radius (inf: none)
-
-    @property
-    def solvable(self) -> bool:
-        return self.optimum.found
-
-    @property
-    def rows(self) -> list[list[bool]]:
-        return self.grid.rows()
-
-
-@lru_cache(maxsize=16)
-def map_course(world: World, resolution: float = DEFAULT_RESOLUTION) -> MapCourse:
-    """The grader's picture of a course (cached per world)."""
-    from ..planning_reference import shortest_path
-
-    grid = occupancy_grid(world, resolution=resolution)
-    start, goal = grid.cell_of((world.start.x, world.start.y)), grid.cell_of((world.goal.x, world.goal.y))
-    optimum = grid_optimum(grid.blocked, start, goal)
-    yardstick = shortest_path(world, grid.inflation).length if optimum.found else math.inf
-    return MapCourse(world, grid, _inside_obstacles(world, grid), start, goal, optimum,
-                     reachable_cells(grid.blocked, start), yardstick)
-
-
-def _inside_obstacles(world: World, grid: OccupancyGrid) -> np.ndarray:
-    """Cells whose centre is inside an obstacle (the arena walls lie outside the grid)."""
-    rows, cols = grid.shape
-    centres = grid.centres(np.argwhere(np.ones((rows, cols), dtype=bool)))
-    distance = np.full(len(centres), np.inf)
-    for obstacle in world.obstacles:
-        distance = np.minimum(distance, obstacle.signed_distance(centres))
-    inside = (distance < 0.0).reshape(rows, cols)
-    inside.setflags(write=False)
-    return inside
-
-
-# --- reading the student's answers ---------------------------------------------------------------
-
-
-def read_cells(value: Any) -> tuple[tuple[int, int], ...] | None:
-    """A list of [row, col] pairs of whole numbers → tuple of cells; None when it is not one."""
-    if not isinstance(value, list) or not value:
-        return None
-    cells = []
-    for item in value:
-        if not isinstance(item, list) or len(item) != 2:
-            return None
-        if not all(isinstance(v, int) and not isinstance(v, bool) for v in item):
-            if all(isinstance(v, float) and v.is_integer() for v in item):
-                item = [int(v) for v in item]
-            else:
-                return None
-        cells.append((item[0], item[1]))
-    return tuple(cells)
-
-
-@dataclass(frozen=True)
-class SearchAnswer:
-    """What ``dijkstra`` or ``astar`` returned on one course. ``error``: why it is unusable."""
-
-    cells: tuple[tuple[int, int], ...] | None
-    expanded: int | None
-    error: str | None = None
-
-    @property
-    def ok(self) -> bool:
-        return self.error is None
-
-
-SEARCH_SHAPE = "expected (cells, expanded): a list of [row, col] cells (or None) and a whole number of cells expanded"
-
-
-def read_search(name: str, value: Any) -> SearchAnswer:
-    """Check the shape of a search's return value (plain data)."""
-    if not isinstance(value, list) or len(value) != 2:
-        return SearchAnswer(None, None, f"{name} returned {_short(value)}: {SEARCH_SHAPE}")
-    cells_value, expanded = value
-    if isinstance(expanded, float) and expanded.is_integer():
-        expanded = int(expanded)
-    if isinstance(expanded, bool) or not isinstance(expanded, int) or expanded < 0:
-        return SearchAnswer(None, None, f"{name} returned {_short(expanded)} as the number expanded: {SEARCH_SHAPE}")
-    if cells_value is None:
-        return SearchAnswer(None, expanded)
-    cells = read_cells(cells_value)
-    if cells is None:
-        return SearchAnswer(None, expanded, f"{name} returned {_short(cells_value)} as the path: {SEARCH_SHAPE}")
-    return SearchAnswer(cells, expanded)
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
 
 
 # --- judging a path ----------------------------------------------------------------------------
@@ -275,18 +161,6 @@ def heuristic_mistakes(dijkstra: PathVerdict | None, astar: PathVerdict | None) 
     if dijkstra is not None and dijkstra.valid and dijkstra.ratio > 1.01:
         return ()
     return ("inadmissible_heuristic",)
-
-
-def waypoints_of(course: MapCourse, cells) -> list[tuple[float, float]]:
-    """World points [m] to drive through: the cells' centres after the start cell; the last one is
-    replaced by the goal itself."""
-    points = [tuple(map(float, p)) for p in course.grid.centres(cells)[1:]]
-    goal = course.world.goal
-    if points:
-        points[-1] = (goal.x, goal.y)
-    else:
-        points = [(goal.x, goal.y)]
-    return points
 
 
 # --- the checks ----------------------------------------------------------------------------------

@@ -23,6 +23,7 @@ from ..kinematics import pose_errors
 from ..runner import RunResult, goal_reached, run_controller
 from ..sim import Simulation
 from ..world import World, WorldError, load_world
+from .maps import map_run
 from .spec import Course, CourseSet, Lab, LabError, SpecError, fit_lab, fit_world, load_lab
 from .student import StudentController, call_failure, check_pose, missing_message, robot_dict, submission_for
 
@@ -306,6 +307,20 @@ def shortest_path_length(course: Course) -> float:
     return _shortest_cache[course.world]
 
 
+def _map_run(lab: Lab, course: Course, course_set: CourseSet, submission, seed: int, on_tick, strict: bool
+             ) -> LabRun:
+    """Lab 6: the student's searches on the course's grid, the smoothed path driven (sandbox.labs.maps)."""
+    tick = itertools.count(1)
+
+    def tick_hook(sim, obs, command, follower, count) -> None:
+        on_tick(_tick_info(sim, next(tick), command, follower.target, obs.bumped, waypoint=follower.index,
+                           waypoints=count))
+
+    outcome = map_run(lab, course, course_set, submission, seed, tick_hook if on_tick is not None else None, strict)
+    return LabRun(course, course_set, outcome.result, outcome.error, waypoints=outcome.waypoints,
+                  answers=outcome.answers)
+
+
 def run_course(lab: Lab | int | str, courses: str | CourseSet | None = None, index: int | Course = 0,
                submission=None, seed: int | None = None, on_tick: Callable[[TickInfo], None] | None = None,
                strict: bool = True, functions: Sequence[str] | None = None) -> LabRun:
@@ -326,9 +341,7 @@ def run_course(lab: Lab | int | str, courses: str | CourseSet | None = None, ind
         if course_set.kind == "three_commands":
             return _three_command_run(lab, course, course_set, submission, seed, on_tick, strict)
         if course_set.kind == "map":
-            from .maps import map_run
-
-            return map_run(lab, course, course_set, submission, seed, on_tick, strict)
+            return _map_run(lab, course, course_set, submission, seed, on_tick, strict)
         return _closed_loop_run(lab, course, course_set, submission, seed, on_tick, strict)
     except SpecError:
         raise  # the course's fault: never charged to the student as a failed run

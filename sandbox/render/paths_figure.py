@@ -10,6 +10,8 @@ import numpy as np
 
 from .frame import COLORS, draw_world
 
+__all__ = ["cell_points", "paths_figure", "run_paths", "save_paths_figure"]
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
