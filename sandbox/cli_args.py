@@ -284,7 +284,7 @@ def _lab(text: str) -> str:
 
 
 #: A lab by number, folder name or path to its folder.
-LAB = Kind("lab", _lab, ("5", "lab9", "feedbak"), "3")
+LAB = Kind("lab", _lab, ("9", "lab9", "feedbak"), "3")
 
 
 # --- files and folders ---------------------------------------------------------------------------

@@ -164,8 +164,8 @@ def test_did_you_mean(argv, hint, monkeypatch, capsys):
 def test_an_unknown_world_and_lab_say_what_exists(capsys):
     status, err = parse(["show", "nowhere"], capsys)
     assert status == 2 and "rosmap_demo" in err and "maze" in err
-    status, err = parse(["lab", "show", "5"], capsys)
-    assert status == 2 and all(f"lab{n}_" in err for n in (1, 2, 3, 4)), err
+    status, err = parse(["lab", "show", "9"], capsys)
+    assert status == 2 and all(f"lab{n}_" in err for n in (1, 2, 3, 4, 5, 6)), err
 
 
 def sandbox(*args, cwd=ROOT):
