@@ -197,19 +197,30 @@ def _draw(run, stem: Path, videos: bool, entry: dict) -> tuple[list[str], str | 
     from ..render.viewer import write_lab_viewer
 
     files, page = [], None
-    try:
-        page = str(write_lab_viewer(run, stem.with_suffix(".html")))  # a step-through page
-    except Exception as exc:  # the grader's own drawing failed: note it and go on
-        entry.setdefault("figure_notes", []).append(_drawing_failed(stem.with_suffix(".html"), exc))
-    try:
-        files.append(str(save_summary_figure(run.course.world, run.trajectory, stem.with_suffix(".png"))))
-        if videos:
-            from ..render.video import render_video
+    if run.trajectory is not None:
+        try:
+            page = str(write_lab_viewer(run, stem.with_suffix(".html")))  # a step-through page
+        except Exception as exc:  # the grader's own drawing failed: note it and go on
+            entry.setdefault("figure_notes", []).append(_drawing_failed(stem.with_suffix(".html"), exc))
+        try:
+            files.append(str(save_summary_figure(run.course.world, run.trajectory, stem.with_suffix(".png"))))
+            if videos:
+                from ..render.video import render_video
 
-            files.append(str(render_video(run.course.world, run.trajectory, stem.with_suffix(".mp4"),
-                                          speedup=4.0, progress=False)))
-    except Exception as exc:
-        entry.setdefault("figure_notes", []).append(_drawing_failed(stem, exc))
+                files.append(str(render_video(run.course.world, run.trajectory, stem.with_suffix(".mp4"),
+                                              speedup=4.0, progress=False)))
+        except Exception as exc:
+            entry.setdefault("figure_notes", []).append(_drawing_failed(stem, exc))
+    answers = getattr(run, "answers", None)  # lab 6: the student's paths on the map, OMPL's, the shortest
+    if answers is not None:
+        from ..render.paths_figure import run_paths, save_paths_figure
+
+        paths = stem.with_name(stem.name + "-paths.png")
+        try:
+            files.append(str(save_paths_figure(answers.course.grid, run_paths(run), paths,
+                                               f"{run.course.label}: your path, OMPL's and the shortest")))
+        except Exception as exc:
+            entry.setdefault("figure_notes", []).append(_drawing_failed(paths, exc))
     return files, page
 
 

@@ -101,7 +101,9 @@ def run_paths(run) -> dict[str, np.ndarray | None]:
     answers = run.answers
     grid = answers.course.grid
     world = grid.world
-    raw = answers.searches[answers.driven_by].cells if answers.driven_by else None
+    found = [a.cells for name, a in sorted(answers.searches.items(), key=lambda item: item[0] != answers.driven_by)
+             if a.ok and a.cells]
+    raw = found[0] if found else None  # the search that was driven, else any that gave a path
     try:
         planned = plan(world, seed=0)
         ompl = planned.path if planned.solved else None
