@@ -35,6 +35,7 @@ class OccupancyGrid:
     origin: tuple[float, float]  # [m]
     inflation: float  # [m] obstacles were grown by this
     world: World
+    include_movable: bool = True  # the movable boxes are obstacles on this grid
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -75,12 +76,15 @@ def minimum_inflation(radius: float, resolution: float) -> float:
 
 
 def occupancy_grid(world: World, radius: float | None = None, resolution: float = DEFAULT_RESOLUTION,
-                   margin: float | None = None, include_movable: bool = True) -> OccupancyGrid:
+                   margin: float | None = None, include_movable: bool | None = None) -> OccupancyGrid:
     """The grid of ``world`` for a disc of ``radius`` [m] (default: the world's robot), obstacles
     grown by radius + ``margin`` [m] (default: the world's safety margin), and never by less than
-    :func:`minimum_inflation`."""
+    :func:`minimum_inflation`. Movable boxes are obstacles unless ``include_movable`` is False
+    (default: as the planner takes them, by the world's ``plan_through_boxes``)."""
     if not (math.isfinite(resolution) and resolution > 0):
         raise ValueError(f"resolution: expected a positive number of metres per cell, got {resolution!r}")
+    if include_movable is None:
+        include_movable = not world.settings.plan_through_boxes
     radius = world.robot.radius if radius is None else float(radius)
     margin = world.settings.safety_margin if margin is None else float(margin)
     inflation = max(radius + margin, minimum_inflation(radius, resolution))
@@ -93,4 +97,4 @@ def occupancy_grid(world: World, radius: float | None = None, resolution: float 
     clearance = world.clearance(np.column_stack([gx.ravel(), gy.ravel()]), include_movable=include_movable)
     blocked = (clearance < inflation).reshape(rows, cols)
     blocked.setflags(write=False)
-    return OccupancyGrid(blocked, float(resolution), (xmin, ymin), inflation, world)
+    return OccupancyGrid(blocked, float(resolution), (xmin, ymin), inflation, world, include_movable)

@@ -72,7 +72,7 @@ def _world_clear(course: MapCourse, cells) -> str:
     from ..planning import footprint_checker
 
     world = course.world
-    checker = footprint_checker(world, world.robot.radius)
+    checker = footprint_checker(world, world.robot.radius, course.grid.include_movable)
     points = course.grid.centres(cells)
     for k, (a, b) in enumerate(zip(points[:-1], points[1:])):
         if not checker.motion_free(a, b):

@@ -67,7 +67,8 @@ def map_course(world: World, resolution: float = DEFAULT_RESOLUTION) -> MapCours
     grid = occupancy_grid(world, resolution=resolution)
     start, goal = grid.cell_of((world.start.x, world.start.y)), grid.cell_of((world.goal.x, world.goal.y))
     optimum = grid_optimum(grid.blocked, start, goal)
-    yardstick = shortest_path(world, grid.inflation).length if optimum.found else math.inf
+    yardstick = (shortest_path(world, grid.inflation, include_movable=grid.include_movable).length
+                 if optimum.found else math.inf)
     return MapCourse(world, grid, _inside_obstacles(world, grid), start, goal, optimum,
                      reachable_cells(grid.blocked, start), yardstick)
 
@@ -78,7 +79,8 @@ def _inside_obstacles(world: World, grid: OccupancyGrid) -> np.ndarray:
     centres = grid.centres(np.argwhere(np.ones((rows, cols), dtype=bool)))
     distance = np.full(len(centres), np.inf)
     for obstacle in world.obstacles:
-        distance = np.minimum(distance, obstacle.signed_distance(centres))
+        if grid.include_movable or not obstacle.movable:
+            distance = np.minimum(distance, obstacle.signed_distance(centres))
     inside = (distance < 0.0).reshape(rows, cols)
     inside.setflags(write=False)
     return inside

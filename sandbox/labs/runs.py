@@ -303,7 +303,9 @@ def shortest_path_length(course: Course) -> float:
     if course.world not in _shortest_cache:
         from ..planning_reference import shortest_path
 
-        _shortest_cache[course.world] = shortest_path(course.world, course.robot.radius).length
+        world = course.world
+        _shortest_cache[world] = shortest_path(world, course.robot.radius,
+                                               include_movable=not world.settings.plan_through_boxes).length
     return _shortest_cache[course.world]
 
 

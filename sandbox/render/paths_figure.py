@@ -109,6 +109,6 @@ def run_paths(run) -> dict[str, np.ndarray | None]:
         ompl = planned.path if planned.solved else None
     except PlanningError:
         ompl = None
-    best = shortest_path(world, grid.inflation)
+    best = shortest_path(world, grid.inflation, include_movable=grid.include_movable)
     return {"grid path": cell_points(grid, raw), "smoothed": cell_points(grid, answers.driven),
             "OMPL plan": ompl, "shortest": best.path if best.solved else None}
