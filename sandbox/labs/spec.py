@@ -79,8 +79,9 @@ class SpecError(LabError):
     exit_status = 3
 
 
-#: The course kinds that run the student's code in closed loop (observation in, wheels out).
-CLOSED_LOOP_KINDS = ("controller", "waypoints")
+#: The course kinds that run in closed loop (the student's controller, or for a map the path it planned):
+#: world files of a hidden folder join their hidden course sets.
+CLOSED_LOOP_KINDS = ("controller", "waypoints", "obstacles", "map")
 
 
 # --- the spec -------------------------------------------------------------------------------------
