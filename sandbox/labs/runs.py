@@ -284,7 +284,7 @@ def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission
             meta["plan_path"] = plan.path.tolist()  # drawn by the renderer
     result = run_controller(course.world, controller, seed=seed, time_limit=course_set.time_limit_for(course),
                             position_tolerance=pos_tol, heading_tolerance=head_tol, settle_time=course_set.settle_time,
-                            sim=sim,
+                            sim=sim, early_stop=not obstacles,  # lab 5: wandering off round a wall is the method
                             on_tick=tick_hook if on_tick is not None else None, meta=meta)
     if not obstacles:
         return LabRun(course, course_set, result, plan=plan, waypoints=waypoints)
