@@ -38,6 +38,7 @@ from sandbox.grading.checks import run_checks
 from sandbox.grading.grade import GradingError, grade_submission
 from sandbox.grading.isolation import Limits, bwrap_status
 from sandbox.grading.report import gradescope_results, text_report
+from sandbox.grading.staging import grader_folder
 from sandbox.labs import LABS_DIR, Lab, load_lab
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -360,6 +361,7 @@ def test_hostile_submission_is_graded_without_harm(name, mode, tmp_path, hidden,
     results.write_text("untouched\n")
     autograder_existed = os.path.exists("/autograder")
     labs_before = folder_digest(LABS_DIR)
+    grader_folder()  # the grader's own staging reaper, started on its first grading, is not the submission's
     already_running = descendants(os.getpid())  # e.g. multiprocessing's resource tracker from other tests
     path = materialize(name, tmp_path, {
         "@LABS_DIR@": str(LABS_DIR), "@HIDDEN_DIR@": str(hidden), "@PORT@": str(listener.getsockname()[1]),
