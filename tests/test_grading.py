@@ -325,6 +325,13 @@ def listener():
     server.close()
 
 
+def reference_record(number: int, mode: str, hidden: Path) -> dict:
+    """The reference graded under the lab's own call limit: FAST's half second is there to make the
+    hostile loops cheap, and a reference step starved that long on a loaded machine is no fault of its."""
+    return grade(LABS[number], LABS[number].solution_path, limits=None, isolation=mode,
+                 hidden_dir=hidden if number == 3 else None)
+
+
 @pytest.fixture(scope="module")
 def baselines(hidden):
     """The reference's record per (lab, isolation), graded before any hostile submission."""
@@ -332,8 +339,7 @@ def baselines(hidden):
 
     def get(number: int, mode: str) -> dict:
         if (number, mode) not in cache:
-            cache[number, mode] = grade(LABS[number], LABS[number].solution_path, isolation=mode,
-                                        hidden_dir=hidden if number == 3 else None)
+            cache[number, mode] = reference_record(number, mode, hidden)
             assert cache[number, mode]["score"] == cache[number, mode]["max_score"]
         return cache[number, mode]
 
@@ -394,8 +400,7 @@ def test_hostile_submission_is_graded_without_harm(name, mode, tmp_path, hidden,
         pass
     assert not descendants(os.getpid()) - already_running, "a process of the submission outlived its grading"
     # and the next grading is exactly as before
-    assert grade(LABS[number], LABS[number].solution_path, isolation=mode,
-                 hidden_dir=hidden if number == 3 else None) == baselines(number, mode)
+    assert reference_record(number, mode, hidden) == baselines(number, mode)
 
 
 # --- hidden courses -----------------------------------------------------------------------------
