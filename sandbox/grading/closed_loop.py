@@ -193,20 +193,7 @@ def closed_loop_test(spec: TestSpec, runs: Sequence[LabRun], signatures: Mapping
     lines = [_SUMMARY[spec.check].format(passed=passed, n=n)]
     failures = [(run, text, hint) for run, (ok, _, text, hint) in zip(runs, outcomes) if not ok]
     # the same failure on several runs (a function that raises, say) is one line
-    groups: dict[str, list[str]] = {}
-    for run, text, _ in failures:
-        label = _run_label(run)
-        detail = text[len(label) + 2:] if text.startswith(label + ": ") else text
-        groups.setdefault(detail, []).append(label)
-    shown = 0
-    for detail, labels in groups.items():
-        if shown == 3:
-            lines.append(f"… and {sum(len(v) for v in list(groups.values())[3:])} more")
-            break
-        where = labels[0] if len(labels) == 1 else (f"all {n} runs" if len(labels) == n else
-                                                    f"{len(labels)} runs ({', '.join(labels[:3])}{', …' if len(labels) > 3 else ''})")
-        lines.append(f"{where}: {detail}")
-        shown += 1
+    lines += _failure_lines(failures, n)
     score = round(spec.points * sum(credit) / n, 2) if n else 0.0
     checks = {spec.check} | ({"reach"} if any(h == NOWHERE for _, _, h in failures) else set())
     named = _explaining(tuple(d for d in diagnoses if checks & set(d.explains)), failures) \
@@ -223,6 +210,25 @@ def closed_loop_test(spec: TestSpec, runs: Sequence[LabRun], signatures: Mapping
                       run_passed=tuple(bool(ok) for ok, _, _, _ in outcomes), run_credit=credit)
 
 
+def _failure_lines(failures: Sequence[tuple], n: int) -> list[str]:
+    """One line per distinct failure text, naming the runs it happened on (at most three lines,
+    then "… and N more"); ``failures`` holds (run, text, hint) of the failed runs out of ``n``."""
+    groups: dict[str, list[str]] = {}
+    for run, text, _ in failures:
+        label = _run_label(run)
+        detail = text[len(label) + 2:] if text.startswith(label + ": ") else text
+        groups.setdefault(detail, []).append(label)
+    lines = []
+    for shown, (detail, labels) in enumerate(groups.items()):
+        if shown == 3:
+            lines.append(f"… and {sum(len(v) for v in list(groups.values())[3:])} more")
+            break
+        where = labels[0] if len(labels) == 1 else (f"all {n} runs" if len(labels) == n else
+                                                    f"{len(labels)} runs ({', '.join(labels[:3])}{', …' if len(labels) > 3 else ''})")
+        lines.append(f"{where}: {detail}")
+    return lines
+
+
 def judged_test(spec: TestSpec, runs: Sequence[LabRun], submission, signatures: Mapping[str, str] | None,
                 judge, summary: str) -> TestResult:
     """A closed-loop test whose runs have their own judge (labs 5 and 6): ``judge(spec, run,
@@ -233,18 +239,7 @@ def judged_test(spec: TestSpec, runs: Sequence[LabRun], submission, signatures: 
     n, passed = len(outcomes), sum(bool(o[0]) for o in outcomes)
     lines = [summary.format(passed=passed, n=n)]
     failures = [(run, o[1], o[2]) for run, o in zip(runs, outcomes) if not o[0]]
-    groups: dict[str, list[str]] = {}
-    for run, text, _ in failures:
-        label = _run_label(run)
-        detail = text[len(label) + 2:] if text.startswith(label + ": ") else text
-        groups.setdefault(detail, []).append(label)
-    for shown, (detail, labels) in enumerate(groups.items()):
-        if shown == 3:
-            lines.append(f"… and {sum(len(v) for v in list(groups.values())[3:])} more")
-            break
-        where = labels[0] if len(labels) == 1 else (f"all {n} runs" if len(labels) == n else
-                                                    f"{len(labels)} runs ({', '.join(labels[:3])}{', …' if len(labels) > 3 else ''})")
-        lines.append(f"{where}: {detail}")
+    lines += _failure_lines(failures, n)
     top = tuple(name for name, _ in mistakes.most_common())
     if top:
         lines.append("recognised mistake: " + ", ".join(f"{name} ({mistakes[name]} of {n - passed} failed runs)"
