@@ -63,6 +63,15 @@ class Channel:
         self.closed = False
 
     # -- one request, one reply
+    def _send_some(self, pending: memoryview) -> memoryview:
+        """Write what the request pipe takes now; the rest of ``pending`` is returned."""
+        try:
+            return pending[os.write(self.req, pending):]
+        except BlockingIOError:
+            return pending
+        except OSError:
+            raise ChildDied(self.wait_dead()) from None
+
     def roundtrip(self, data: bytes, seq: int | None, deadline: float) -> dict | None:
         """Send ``data`` and wait for the reply to ``seq`` (None: the start-up message).
 
@@ -70,15 +79,8 @@ class Channel:
         """
         if seq is not None:
             self._refuse_early_reply()
-        pending = memoryview(data)
         registered_out = False
-        try:
-            k = os.write(self.req, pending)
-            pending = pending[k:]
-        except BlockingIOError:
-            pass
-        except OSError:
-            raise ChildDied(self.wait_dead()) from None
+        pending = self._send_some(memoryview(data))
         if pending:
             self.poll.register(self.req, select.POLLOUT)
             registered_out = True
@@ -111,13 +113,7 @@ class Channel:
                     elif fd == self.req:
                         if ev & (select.POLLERR | select.POLLHUP):
                             raise ChildDied(self.wait_dead())
-                        try:
-                            k = os.write(self.req, pending)
-                            pending = pending[k:]
-                        except BlockingIOError:
-                            pass
-                        except OSError:
-                            raise ChildDied(self.wait_dead()) from None
+                        pending = self._send_some(pending)
                         if not pending:
                             self.poll.unregister(self.req)
                             registered_out = False
