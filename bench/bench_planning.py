@@ -115,17 +115,18 @@ def bench_big(size: float) -> str:
     t0 = time.perf_counter()
     result = planning.plan(world)
     cold = time.perf_counter() - t0
-    warm = []
+    warm, lengths = [], []
     for seed in range(3):
         t0 = time.perf_counter()
-        planning.plan(world, seed=seed)
+        lengths.append(planning.plan(world, seed=seed).length)
         warm.append(time.perf_counter() - t0)
     t0 = time.perf_counter()
     best = shortest_path(world, result.clearance)
     reference = time.perf_counter() - t0
     return (f"{world.name:16s} {len(world.obstacles):6d} {cold * 1e3:9.0f} {statistics.median(warm) * 1e3:9.0f} "
             f"{result.setup_time * 1e3:8.0f} {result.checks:9d} {result.length:8.2f} {best.length:8.2f} "
-            f"{result.length / best.length:7.3f} {reference:8.2f} {best.vertices:8d} {best.edges:8d}")
+            f"{result.length / best.length:7.3f} {max(lengths) / best.length:7.3f} {reference:8.2f} "
+            f"{best.vertices:8d} {best.edges:8d}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -174,11 +175,13 @@ def main(argv: list[str] | None = None) -> int:
     sizes = [float(s) for s in args.big.split(",") if s.strip()]
     if sizes:
         print()
-        print("big worlds (bench/big_world.py, seed 7): RRTConnect plan() cold (validity grid built) and warm "
-              "(median of seeds 0-2) [ms], grid set-up [ms], its length, the visibility-graph optimum and the "
-              "reference's time [s], vertices and tested edges")
+        print("big worlds (bench/big_world.py, seed 7): the default plan() (RRTConnect, then the BFMT* pass) cold "
+              "(validity grid built) and warm (median of seeds 0-2) [ms], grid set-up [ms], its length, the "
+              "visibility-graph optimum, their ratio (worst: the longest of seeds 0-2), the reference's time [s], "
+              "vertices and tested edges")
         header = (f"{'world':16s} {'discs':>6s} {'cold ms':>9s} {'warm ms':>9s} {'grid ms':>8s} {'checks':>9s} "
-                  f"{'length':>8s} {'optimum':>8s} {'ratio':>7s} {'ref s':>8s} {'vertices':>8s} {'edges':>8s}")
+                  f"{'length':>8s} {'optimum':>8s} {'ratio':>7s} {'worst':>7s} {'ref s':>8s} {'vertices':>8s} "
+                  f"{'edges':>8s}")
         print(header)
         print("-" * len(header))
         for size in sizes:

@@ -25,9 +25,14 @@ Motions
     OMPL in steps of δ along the curve, with the arcs' extra bulge δ²/(8ρ) added to r.
 
 Reproducibility (one seed → one path, across processes)
-    RRTConnect, RRT: stop at the first solution → reproducible (an iteration cap bounds a failure);
-    on small worlds the shortest of up to ``RESTARTS`` first solutions (other, seeded random
-    numbers), while the checks spent stay under ``RESTART_CHECKS`` (a count, not a clock).
+    RRTConnect, RRT: stop at the first solution → reproducible (an iteration cap bounds a failure).
+    In the plane, an optimizing pass follows: one bidirectional FMT* search (OMPL's BFMT) over a
+    fixed number of seeded samples (:func:`pass_samples`; a count, not a clock), whose path is kept
+    when shorter. A first solution wanders into whichever gaps its random tree found; FMT* marches
+    outward over its samples in order of cost, so its path is the shortest on that sample graph and
+    takes the short way among the obstacles (1.14 × → 1.01 × the optimum on 2,500 discs). Elsewhere,
+    and when the pass finds nothing, the shortest of up to ``RESTARTS`` first solutions (other,
+    seeded random numbers), while the checks spent stay under ``RESTART_CHECKS``.
     RRTstar, InformedRRTstar, BITstar: by default stop after a fixed number of iterations →
     reproducible; with ``time_limit`` the work done, and so the path, varies run to run.
     PRMstar: OMPL grows its roadmap on a second thread and it takes a time limit only → not
@@ -63,9 +68,9 @@ from .world import Obstacle, World
 
 __all__ = [
     "DEFAULT_ITERATIONS", "DEFAULT_PRM_TIME", "DEFAULT_RESOLUTION", "FootprintChecker", "OPTIMISING", "PLANNERS",
-    "PLANNER_NAMES", "PlanResult", "PlanningError", "REPRODUCIBLE", "SPACES", "check_radius", "connected",
+    "PLANNER_NAMES", "PASS_SAMPLES", "PlanResult", "PlanningError", "REPRODUCIBLE", "SPACES", "check_radius", "connected",
     "default_cell", "dense_points", "describe_stop", "footprint_checker", "nearest_distance", "obstacle_predicate",
-    "plan", "polyline_length", "quiet_exit", "resolve_planner", "resolve_space", "waypoints_from_states",
+    "pass_samples", "plan", "polyline_length", "quiet_exit", "resolve_planner", "resolve_space", "waypoints_from_states",
 ]
 
 
@@ -122,6 +127,8 @@ DEFAULT_ITERATIONS: Mapping[str, Mapping[str, int]] = MappingProxyType({
 RESTARTS = 6
 #: ...while fewer validity checks than this have been spent (a 2 m course: a few thousand per search).
 RESTART_CHECKS = 60_000
+#: The optimizing pass (plane, RRTConnect and RRT): BFMT's samples are this many plus one per obstacle.
+PASS_SAMPLES = 2_000
 DEFAULT_PRM_TIME = 1.0  # [s] PRMstar's default time limit (it takes no iteration budget)
 DEFAULT_RESOLUTION = 0.01  # [m] longest step between two tested points of a motion near obstacles
 
@@ -169,6 +176,7 @@ class PlanResult:
     reproducible: bool = True  # the same seed gives the same path
     setup_time: float = 0.0  # [s] validity grid and OMPL set-up, not part of ``time``
     proven_unsolvable: bool = False  # start and goal lie in separate free regions: no path exists
+    refined_from: float = math.nan  # [m] the planner's own path, when the optimizing pass found a shorter one
 
 
 # --- OMPL, lazily --------------------------------------------------------------------------------
@@ -777,6 +785,27 @@ def _make_planner(o: SimpleNamespace, name: str, si):
     return kinds[name](si)
 
 
+def _sample_graph_planner(o: SimpleNamespace, si, samples: int):
+    """OMPL's bidirectional FMT* over ``samples`` seeded samples, no extra batches when it fails."""
+    planner = o.og.BFMT(si)
+    planner.setNumSamples(samples)
+    planner.setExtendedFMT(False)  # a failure ends the pass (bounded work) instead of sampling on
+    return planner
+
+
+def _pass_termination(o: SimpleNamespace, samples: int):
+    """BFMT ends by itself once its samples are used up; this count (asks, not seconds) only backs that up."""
+    asked = itertools.count(1)
+    budget = 4 * samples + 1000
+    return o.ob.PlannerTerminationCondition(lambda: next(asked) > budget)
+
+
+def pass_samples(world: World, include_movable: bool = True) -> int:
+    """Samples [count] of the optimizing pass: ``PASS_SAMPLES`` plus one per obstacle, so that the
+    sample graph threads the gaps of a crowded arena as finely as those of a small course."""
+    return PASS_SAMPLES + len(_obstacle_table(world, include_movable).obstacles)
+
+
 @functools.cache
 def _walking_validator_class() -> type:
     """An OMPL MotionValidator whose checkMotion is a Python callable on the two states."""
@@ -848,11 +877,14 @@ class _Outcome:
     length: float  # [m]
     time: float  # [s] search + simplification
     setup_time: float  # [s]
+    refined_from: float = math.nan  # [m] the first solution's length when the optimizing pass's path replaced it
+    pass_samples: int = 0  # samples of the optimizing pass, when it ran
 
 
 def _solve(o: SimpleNamespace, request: _Request, checker: FootprintChecker, tick: Callable[[], int],
-           t_setup: float, attempt: int = 0) -> _Outcome:
-    """Set up OMPL, solve, simplify and read the path out; ``attempt`` k > 0 draws other random numbers."""
+           t_setup: float, attempt: int = 0, samples: int = 0) -> _Outcome:
+    """Set up OMPL, solve, simplify and read the path out; ``attempt`` k > 0 draws other random numbers.
+    ``samples`` > 0: the optimizing pass, a BFMT search over that many samples, instead of the request's planner."""
     space = request.space
     car = space in _CAR_SPACES
     # before any OMPL object draws its seed; OMPL ignores seed 0
@@ -872,10 +904,10 @@ def _solve(o: SimpleNamespace, request: _Request, checker: FootprintChecker, tic
     _set_state(goal_state, space, request.goal)
     setup.setStartAndGoalStates(start_state, goal_state)
     setup.setOptimizationObjective(o.ob.PathLengthOptimizationObjective(si))
-    planner = _make_planner(o, request.planner, si)
+    planner = _make_planner(o, request.planner, si) if not samples else _sample_graph_planner(o, si, samples)
     setup.setPlanner(planner)
     setup.setup()
-    ptc = _termination(o, planner, request)
+    ptc = _termination(o, planner, request) if not samples else _pass_termination(o, samples)
     setup_time = _time.perf_counter() - t_setup
 
     t0 = _time.perf_counter()
@@ -1048,7 +1080,9 @@ def plan(
     are, unless the world's ``plan_through_boxes`` setting says the robot pushes them).
     ``resolution`` [m]: the longest step between tested points of a motion near obstacles.
     ``seed`` ≥ 0 fixes OMPL's random numbers (see the module notes on reproducibility).
-    ``simplify``: shortcut the path (a fixed, seeded sequence of OMPL steps).
+    ``simplify``: shortcut the path (a fixed, seeded sequence of OMPL steps) and, for RRTConnect
+    and RRT in the plane without a time limit, run the optimizing pass (a seeded BFMT* search,
+    see the module notes) and keep its path when shorter (``PlanResult.refined_from``).
 
     Returns a :class:`PlanResult`; "no path" is a result, not an exception. Raises
     :class:`PlanningError` for an unknown planner or space, a bad argument, or a start or goal
@@ -1067,8 +1101,34 @@ def plan(
         return _unsolvable(request, _time.perf_counter() - t_setup)
     tick = itertools.count().__next__
     outcome = _solve(_ompl(), request, checker, tick, t_setup)
-    outcome, peeks = _restarts(request, checker, tick, outcome)
+    outcome, refined = _optimizing_pass(world, request, checker, tick, outcome)
+    peeks = 0
+    if not refined:
+        outcome, peeks = _restarts(request, checker, tick, outcome)
     return _result(world, request, outcome, tick() - peeks)
+
+
+def _first_solution_only(request: _Request, first: _Outcome) -> bool:
+    """RRTConnect or RRT stopped at a first solution found by a search (no time limit)."""
+    return (first.solved and not first.direct and request.planner not in OPTIMISING
+            and request.planner != "PRMstar" and request.time_limit is None)
+
+
+def _optimizing_pass(world: World, request: _Request, checker: FootprintChecker, tick: Callable[[], int],
+                     first: _Outcome) -> tuple[_Outcome, bool]:
+    """In the plane, with ``simplify``: a seeded BFMT search (:func:`pass_samples` samples), its
+    simplified path kept when shorter than the first solution's. Returns the outcome and whether
+    the pass ran and found a path (False: the restarts take over)."""
+    if not (_first_solution_only(request, first) and request.space == "plane" and request.simplify):
+        return first, False
+    samples = pass_samples(world, request.include_movable)
+    again = _solve(_ompl(), request, checker, tick, _time.perf_counter(), RESTARTS, samples)
+    spent = dict(time=first.time + again.time, pass_samples=samples)
+    if not again.solved:
+        return dataclasses.replace(first, **spent), False
+    if again.length < first.length:
+        return dataclasses.replace(again, setup_time=first.setup_time, refined_from=first.length, **spent), True
+    return dataclasses.replace(first, **spent), True
 
 
 def _restarts(request: _Request, checker: FootprintChecker, tick: Callable[[], int],
@@ -1077,8 +1137,7 @@ def _restarts(request: _Request, checker: FootprintChecker, tick: Callable[[], i
     limit), each from other random numbers, while the validity checks spent stay under
     RESTART_CHECKS: small worlds get the best of several homotopy classes, big ones one search.
     Returns the outcome and how many times the check counter was read (each read counts one)."""
-    if (not first.solved or first.direct or request.planner in OPTIMISING or request.time_limit is not None
-            or request.planner == "PRMstar"):
+    if not _first_solution_only(request, first):
         return first, 0
     best, spent, peeks = first, first.time, 0
     for attempt in range(1, RESTARTS):
@@ -1092,11 +1151,12 @@ def _restarts(request: _Request, checker: FootprintChecker, tick: Callable[[], i
     return dataclasses.replace(best, time=spent, setup_time=first.setup_time), peeks
 
 
-def _common(request: _Request, time: float, checks: int, setup_time: float) -> dict:
+def _common(request: _Request, time: float, checks: int, setup_time: float, samples: int = 0) -> dict:
     name = request.planner
+    stop = describe_stop(name, request.time_limit, request.iterations)
     return dict(
         planner=name, space=request.space, time=time, checks=checks, seed=request.seed, margin=request.margin,
-        clearance=request.clearance, stop=describe_stop(name, request.time_limit, request.iterations),
+        clearance=request.clearance, stop=stop + (f", then a BFMT* pass of {samples} samples" if samples else ""),
         reproducible=name in REPRODUCIBLE and (request.time_limit is None or name not in OPTIMISING),
         setup_time=setup_time,
     )
@@ -1112,7 +1172,7 @@ def _unsolvable(request: _Request, setup_time: float) -> PlanResult:
 
 def _result(world: World, request: _Request, outcome: _Outcome, checks: int) -> PlanResult:
     name = request.planner
-    common = _common(request, outcome.time, checks, outcome.setup_time)
+    common = _common(request, outcome.time, checks, outcome.setup_time, outcome.pass_samples)
     if not outcome.solved:
         message = (f"no path found within {_limits(request.time_limit, request.iterations)} by {name} "
                    f"({_fmt_time(outcome.time)} used, {checks} validity checks)")
@@ -1124,8 +1184,13 @@ def _result(world: World, request: _Request, outcome: _Outcome, checks: int) -> 
     min_clearance = nearest_distance(world, samples, request.include_movable) - request.robot.radius
     waypoints = waypoints_from_states(outcome.states, request.goal, "state" if car else "path")
     n = len(waypoints)
-    message = (f"{name} found a {outcome.length:.2f} m path with {n} waypoint{'s' if n != 1 else ''} "
-               f"in {_fmt_time(outcome.time)} ({checks} validity checks)"
+    if math.isnan(outcome.refined_from):
+        found = f"{name} found a {outcome.length:.2f} m path"
+    else:  # millimetres when centimetres would show two equal lengths
+        digits = 2 if round(outcome.refined_from, 2) != round(outcome.length, 2) else 3
+        found = (f"{name} found a {outcome.refined_from:.{digits}f} m path and a BFMT* pass a shorter one: "
+                 f"{outcome.length:.{digits}f} m")
+    message = (f"{found} with {n} waypoint{'s' if n != 1 else ''} in {_fmt_time(outcome.time)} ({checks} validity checks)"
                + (": the direct motion is clear" if outcome.direct else ""))
     return PlanResult(solved=True, path=curve, waypoints=waypoints, length=outcome.length,
-                      min_clearance=min_clearance, message=message, **common)
+                      min_clearance=min_clearance, message=message, refined_from=outcome.refined_from, **common)

@@ -25,6 +25,7 @@ from sandbox.planning import (
     dense_points,
     footprint_checker,
     nearest_distance,
+    pass_samples,
     plan,
     resolve_planner,
 )
@@ -76,7 +77,14 @@ def test_every_world_is_solved_by_every_planner(name, planner):
     assert result.length >= math.dist(start[:2], goal[:2]) - 1e-9
     assert result.checks > 0 and result.time > 0
     assert result.planner == planner and result.space == "plane"
-    assert result.message.startswith(f"{planner} found a {result.length:.2f} m path with {len(result.waypoints)} waypoint")
+    n = len(result.waypoints)
+    if math.isnan(result.refined_from):
+        assert result.message.startswith(f"{planner} found a {result.length:.2f} m path with {n} waypoint")
+    else:  # the optimizing pass after RRTConnect's or RRT's first solution found a shorter path
+        assert planner in ("RRTConnect", "RRT") and result.refined_from > result.length
+        digits = 2 if round(result.refined_from, 2) != round(result.length, 2) else 3
+        assert result.message.startswith(f"{planner} found a {result.refined_from:.{digits}f} m path and a BFMT* "
+                                         f"pass a shorter one: {result.length:.{digits}f} m with {n} waypoint")
     assert "\n" not in result.message
     assert result.reproducible == (planner != "PRMstar")
 
@@ -354,6 +362,17 @@ def test_the_default_plan_is_within_five_percent_of_the_optimum(name):
         assert best.length * 0.999 <= result.length <= 1.05 * best.length, (seed, result.length, best.length)
 
 
+def test_the_default_plan_is_within_five_percent_of_the_optimum_on_a_disc_field():
+    # 100 discs over 10 m: a first solution wanders (4-14 % over); the optimizing pass comes close
+    world = _random_discs(10.0, 100)
+    best = shortest_path(world, world.robot.radius + world.settings.safety_margin)
+    for seed in (0, 1, 2):
+        result = plan(world, seed=seed)
+        assert_clear(world, result)
+        assert best.length * 0.999 <= result.length <= 1.05 * best.length, (seed, result.length, best.length)
+        assert result.stop.endswith(f"then a BFMT* pass of {pass_samples(world)} samples")
+
+
 def test_reference_shortest_path_is_valid_and_tight():
     world = load_world("cluttered")
     radius = 0.045
@@ -422,7 +441,10 @@ def test_default_budgets_are_reproducible_iteration_counts():
     result = plan(load_world("doorway"), planner="RRTstar")
     assert result.stop == f"{DEFAULT_ITERATIONS['plane']['RRTstar']} iterations" and result.reproducible
     assert plan(load_world("doorway"), planner="RRTstar", time_limit=0.05).reproducible is False
-    assert plan(load_world("doorway")).stop == "first solution (at most 20000 iterations)"
+    doorway = load_world("doorway")
+    assert plan(doorway).stop == f"first solution (at most 20000 iterations), then a BFMT* pass of {pass_samples(doorway)} samples"
+    assert plan(doorway, time_limit=1.0).stop == "first solution (at most 1 s)"  # no pass beside a clock
+    assert plan(doorway, space="se2").stop == "first solution (at most 20000 iterations)"  # restarts, no pass
 
 
 # --- quiet and cheap --------------------------------------------------------------------------
