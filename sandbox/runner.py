@@ -18,7 +18,8 @@ from .sim import Observation, Simulation
 from .trajectory import Trajectory
 from .world import World
 
-__all__ = ["GIVE_UP_AT_REST", "GIVE_UP_NO_PROGRESS", "GIVE_UP_PINNED", "REST_FRACTION", "RunResult", "controller_phase",
+__all__ = ["GIVE_UP_AT_REST", "GIVE_UP_NO_PROGRESS", "GIVE_UP_PINNED", "REST_FRACTION", "LiveRun", "RunResult",
+           "controller_phase",
            "goal_reached", "run_controller"]
 
 
@@ -118,6 +119,92 @@ def _as_pose(target, goal: Pose) -> Pose:
         return goal
 
 
+class LiveRun:
+    """A run advanced one control tick at a time by whoever holds the controller's commands:
+    :attr:`observation` is what the controller sees next, :meth:`advance` plays one tick of a
+    command, :attr:`finished` says when the run is decided and :meth:`result` then tells how.
+
+    What :func:`run_controller` loops over; the grader drives many of them in lockstep, so one
+    exchange with a student's process serves every run's tick. ``controller`` is read for its
+    ``target``, ``estimate``, ``phase`` and ``done`` after each command.
+    """
+
+    def __init__(self, world: World, controller, robot: Robot | None = None, seed: int = 0, goal: Pose | None = None,
+                 time_limit: float | None = None, position_tolerance: float | None = None,
+                 heading_tolerance: float | None = None, settle_time: float = 0.5, sim: Simulation | None = None,
+                 on_tick: Callable[[Observation, tuple[float, float], object], None] | None = None,
+                 meta: dict | None = None, early_stop: bool = True, progress_rule: bool = True):
+        self.sim = sim = sim or Simulation(world, robot=robot)
+        self.controller, self.on_tick, self.meta, self.early_stop = controller, on_tick, meta, early_stop
+        self.progress_rule = progress_rule
+        self.goal = Pose(*(goal or world.goal))
+        settings = world.settings
+        self.time_limit = settings.time_limit if time_limit is None else time_limit
+        self.pos_tol = settings.position_tolerance if position_tolerance is None else position_tolerance
+        self.head_tol = settings.heading_tolerance if heading_tolerance is None else heading_tolerance
+        self.settle_time = settle_time
+        self.observation = sim.reset(seed)
+        self.watch = _Watch(sim.true_pose, sim.robot.max_wheel_speed, self.pos_tol)
+        self.outcome, self.settled_at = "timeout", None
+        self.ticks_left = round(self.time_limit * sim.control_hz)
+        self.finished = self.ticks_left <= 0
+
+    def advance(self, command: tuple[float, float]) -> None:
+        """Play one control tick of ``command`` [rad/s] and judge where the robot is."""
+        sim, controller, watch = self.sim, self.controller, self.watch
+        target = getattr(controller, "target", None)
+        estimate = getattr(controller, "estimate", None)
+        obs = self.observation = sim.step(command, target=target, estimate=estimate,
+                                          phase=controller_phase(controller))
+        if self.on_tick is not None:
+            self.on_tick(obs, command, controller)
+        self.ticks_left -= 1
+        now, pose = sim.time, sim.true_pose
+        watch.update(now, pose, command, sim.physics.wheel_speed)
+        watch.track(now, pose, _as_pose(target, self.goal))
+        within = goal_reached(pose, self.goal, self.pos_tol, self.head_tol)
+        if within and watch.resting_for(now) >= self.settle_time - 1e-9:
+            self.outcome, self.settled_at, self.finished = "reached", now - self.settle_time, True
+            return
+        done = getattr(controller, "done", None)
+        if done and not within:
+            self.outcome = "stuck" if getattr(controller, "state", "") == "stuck" else "stopped"
+            self.finished = True
+            return
+        if self.early_stop and not within and (watch.resting_for(now) >= GIVE_UP_AT_REST
+                                               or watch.still_for(now) >= GIVE_UP_PINNED
+                                               or (self.progress_rule
+                                                   and watch.stuck_for(now) >= GIVE_UP_NO_PROGRESS)):
+            self.outcome, self.finished = "stalled", True
+            return
+        self.finished = self.ticks_left <= 0
+
+    def result(self) -> RunResult:
+        """How the run ended (call once it is finished)."""
+        sim, watch, goal, outcome = self.sim, self.watch, self.goal, self.outcome
+        trajectory = sim.trajectory({"controller": type(self.controller).__name__, "outcome": outcome,
+                                     "goal": list(goal), **(self.meta or {})})
+        rho, _, eta = pose_errors(trajectory.final_pose, goal)
+        reached = outcome == "reached"
+        elapsed = self.settled_at if self.settled_at is not None else sim.time
+        if watch.resting_for(sim.time) >= GIVE_UP_AT_REST:
+            stalled = f"came to rest outside the goal tolerance at {max(watch.rest_since, watch.still_since):.2f} s"
+        elif watch.still_for(sim.time) >= GIVE_UP_PINNED:
+            stalled = f"stopped moving at {watch.still_since:.2f} s with the wheels still driven (pinned)"
+        else:
+            stalled = f"no progress towards its target since {watch.progress_since:.2f} s"
+        texts = {
+            "reached": f"reached the goal: at rest within the tolerance from {elapsed:.2f} s",
+            "timeout": f"did not come to rest in the goal within the {self.time_limit:g} s limit",
+            "stuck": f"gave up at {elapsed:.2f} s: no progress (stuck)",
+            "stopped": f"stopped at {elapsed:.2f} s outside the goal tolerance",
+            "stalled": f"{stalled}; the run was ended at {elapsed:.2f} s",
+        }
+        message = (f"{texts[outcome]}; final error ρ = {rho * 1000:.1f} mm, η = {eta:+.3f} rad, "
+                   f"{trajectory.collision_count} collision(s)")
+        return RunResult(trajectory, outcome, reached, elapsed, rho, eta, trajectory.collision_count, message)
+
+
 def run_controller(
     world: World,
     controller,
@@ -132,6 +219,7 @@ def run_controller(
     on_tick: Callable[[Observation, tuple[float, float], object], None] | None = None,
     meta: dict | None = None,
     early_stop: bool = True,
+    progress_rule: bool = True,
 ) -> RunResult:
     """Drive ``controller`` in ``world`` from its start pose until it reaches the goal.
 
@@ -139,61 +227,11 @@ def run_controller(
     wheel below REST_FRACTION of its limit) within the tolerances and stays so for
     ``settle_time`` [s]; driving through the goal is not reaching. With ``early_stop`` a run
     that is decided ends early: at rest outside the tolerance for GIVE_UP_AT_REST [s], not
-    moving for GIVE_UP_PINNED [s] while the wheels are driven, or no closer to its target for
-    GIVE_UP_NO_PROGRESS [s].
+    moving for GIVE_UP_PINNED [s] while the wheels are driven, or (with ``progress_rule``) no
+    closer to its target for GIVE_UP_NO_PROGRESS [s].
     """
-    sim = sim or Simulation(world, robot=robot)
-    robot = sim.robot
-    goal = Pose(*(goal or world.goal))
-    settings = world.settings
-    time_limit = settings.time_limit if time_limit is None else time_limit
-    pos_tol = settings.position_tolerance if position_tolerance is None else position_tolerance
-    head_tol = settings.heading_tolerance if heading_tolerance is None else heading_tolerance
-
-    obs = sim.reset(seed)
-    watch = _Watch(sim.true_pose, robot.max_wheel_speed, pos_tol)
-    outcome, settled_at = "timeout", None
-    for _ in range(round(time_limit * sim.control_hz)):
-        command = controller.step(obs)
-        target = getattr(controller, "target", None)
-        estimate = getattr(controller, "estimate", None)
-        obs = sim.step(command, target=target, estimate=estimate, phase=controller_phase(controller))
-        if on_tick is not None:
-            on_tick(obs, command, controller)
-        now, pose = sim.time, sim.true_pose
-        watch.update(now, pose, command, sim.physics.wheel_speed)
-        watch.track(now, pose, _as_pose(target, goal))
-        within = goal_reached(pose, goal, pos_tol, head_tol)
-        if within and watch.resting_for(now) >= settle_time - 1e-9:
-            outcome, settled_at = "reached", now - settle_time
-            break
-        done = getattr(controller, "done", None)
-        if done and not within:
-            outcome = "stuck" if getattr(controller, "state", "") == "stuck" else "stopped"
-            break
-        if early_stop and not within and (watch.resting_for(now) >= GIVE_UP_AT_REST
-                                          or watch.still_for(now) >= GIVE_UP_PINNED
-                                          or watch.stuck_for(now) >= GIVE_UP_NO_PROGRESS):
-            outcome = "stalled"
-            break
-    trajectory = sim.trajectory({"controller": type(controller).__name__, "outcome": outcome,
-                                 "goal": list(goal), **(meta or {})})
-    rho, _, eta = pose_errors(trajectory.final_pose, goal)
-    reached = outcome == "reached"
-    elapsed = settled_at if settled_at is not None else sim.time
-    if watch.resting_for(sim.time) >= GIVE_UP_AT_REST:
-        stalled = f"came to rest outside the goal tolerance at {max(watch.rest_since, watch.still_since):.2f} s"
-    elif watch.still_for(sim.time) >= GIVE_UP_PINNED:
-        stalled = f"stopped moving at {watch.still_since:.2f} s with the wheels still driven (pinned)"
-    else:
-        stalled = f"no progress towards its target since {watch.progress_since:.2f} s"
-    texts = {
-        "reached": f"reached the goal: at rest within the tolerance from {elapsed:.2f} s",
-        "timeout": f"did not come to rest in the goal within the {time_limit:g} s limit",
-        "stuck": f"gave up at {elapsed:.2f} s: no progress (stuck)",
-        "stopped": f"stopped at {elapsed:.2f} s outside the goal tolerance",
-        "stalled": f"{stalled}; the run was ended at {elapsed:.2f} s",
-    }
-    message = (f"{texts[outcome]}; final error ρ = {rho * 1000:.1f} mm, η = {eta:+.3f} rad, "
-               f"{trajectory.collision_count} collision(s)")
-    return RunResult(trajectory, outcome, reached, elapsed, rho, eta, trajectory.collision_count, message)
+    run = LiveRun(world, controller, robot, seed, goal, time_limit, position_tolerance, heading_tolerance,
+                  settle_time, sim, on_tick, meta, early_stop, progress_rule)
+    while not run.finished:
+        run.advance(controller.step(run.observation))
+    return run.result()

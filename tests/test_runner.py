@@ -76,3 +76,13 @@ def test_circling_without_getting_closer_is_decided(empty):
 def test_early_stop_can_be_switched_off(empty):
     result = run_controller(empty, Constant(0.0, 0.0), time_limit=6.0, early_stop=False)
     assert result.outcome == "timeout" and result.trajectory.duration == pytest.approx(6.0)
+
+
+def test_without_the_progress_rule_circling_runs_on_but_rest_still_ends_a_run(empty):
+    """Lab 5's runs: going round an obstacle takes the robot away from its goal for a while, so
+    "no closer for 15 s" must not end them; a robot at rest is decided all the same."""
+    world = dataclasses.replace(empty, start=Pose(1.0, 0.7, 0.0), goal=Pose(1.8, 1.8, 0.0))
+    circling = run_controller(world, Constant(2.0, 3.0), time_limit=40.0, progress_rule=False)
+    assert circling.outcome == "timeout" and circling.trajectory.duration == pytest.approx(40.0)
+    resting = run_controller(world, Constant(0.0, 0.0), progress_rule=False)
+    assert resting.outcome == "stalled" and resting.trajectory.duration == pytest.approx(GIVE_UP_AT_REST)

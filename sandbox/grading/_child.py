@@ -23,6 +23,8 @@ import json
 import struct
 import random
 import resource
+import signal
+import time
 import traceback
 import importlib.util
 
@@ -89,6 +91,10 @@ _write = os.write
 _read = os.read
 _exit = os._exit
 _getpid = os.getpid
+_process_time = time.process_time
+_monotonic = time.monotonic
+_setitimer = signal.setitimer
+_ITIMER_PROF = signal.ITIMER_PROF
 
 
 class _Conn:
@@ -848,13 +854,35 @@ class _Runner:
         reply, value = self.run_student(fn, req.get("args", []))
         return reply if reply is not None else self.value_reply(value)
 
+    def op_methods(self, req):
+        """Several method calls in one request (the grader's runs in lockstep), each held to
+        ``cpu_limit`` seconds of CPU time: a call over it ends the process with _CPU_OVER.
+        Stops after a call that exits; replies to the calls made."""
+        global _BATCH
+        limit = float(req.get("cpu_limit") or 0.0)
+        replies = []
+        _BATCH = (self.conn, req.get("id"), replies)
+        for handle, name, args in req.get("calls", []):
+            if limit > 0:
+                _setitimer(_ITIMER_PROF, limit)
+            t0 = _process_time()
+            reply = self.op_method({"handle": handle, "name": name, "args": args})
+            if limit > 0:
+                _setitimer(_ITIMER_PROF, 0)
+            reply["cpu"] = _process_time() - t0
+            replies.append(reply)
+            if reply.get("status") == "exit":
+                break
+        _BATCH = None
+        return {"status": "ok", "value": None, "replies": replies}
+
     def op_drop(self, req):
         self.objects.pop(req.get("handle"), None)
         return {"status": "ok", "value": None}
 
     def serve(self):
         ops = {"import": self.op_import, "call": self.op_call, "create": self.op_create,
-               "method": self.op_method, "drop": self.op_drop}
+               "method": self.op_method, "methods": self.op_methods, "drop": self.op_drop}
         getrusage = resource.getrusage
         RUSAGE_SELF = resource.RUSAGE_SELF
         while True:
@@ -895,6 +923,9 @@ class _Runner:
                                "returned": "a value of %.1f MB" % (len(body) / 1e6),
                                "why": "bytes"}).encode("utf-8")
             self.conn.send_bytes(body)
+            replies = reply.get("replies")
+            if replies and replies[-1].get("status") == "exit":
+                reply = replies[-1]
             if reply.get("status") == "exit":
                 code = reply.get("code")
                 _exit(code if isinstance(code, int) and 0 <= code < 256 else 1)
@@ -950,6 +981,7 @@ def main():
     random.seed(cfg.get("seed", 0))
     if cfg.get("seed") is not None:
         sys.meta_path.insert(0, _SeedOnImport("numpy.random", cfg["seed"]))
+    signal.signal(signal.SIGPROF, _cpu_over)
     runner = _Runner(conn, cfg)
     global _ORIGINAL_BUILTINS
     _ORIGINAL_BUILTINS = dict(_builtins.__dict__)
@@ -964,6 +996,24 @@ def main():
 
 
 _BOOTSTRAP_BROKEN = 70  # exit status: the bootstrap itself failed
+_CPU_OVER = 71  # exit status: a call of a "methods" request ran over its CPU time
+
+
+_BATCH = None  # (connection, request id, replies so far) while a "methods" request runs
+
+
+def _cpu_over(signum, frame):
+    """A call of a batch ran over its CPU time: reply with what was done, and end."""
+    batch = _BATCH
+    if batch is not None:
+        conn, rid, replies = batch
+        try:
+            done = replies + [{"status": "error", "kind": "cpu_over"}]
+            conn.send_bytes(_dumps({"id": rid, "status": "ok", "value": None, "replies": done},
+                                   separators=(",", ":"), allow_nan=True).encode("utf-8"))
+        except BaseException:
+            pass
+    _exit(_CPU_OVER)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..labs import (InProcessSubmission, Lab, LabError, LabRun, fit_lab, load_lab, run_course, submission_for,
+from ..labs import (InProcessSubmission, Lab, LabError, LabRun, fit_lab, load_lab, run_courses, submission_for,
                     with_hidden)
 from . import obstacles, paths
 from .closed_loop import closed_loop_test, judged_test
@@ -70,8 +70,7 @@ def run_checks(lab: Lab | int | str, submission, include_hidden: bool = False,
 
     def runs_of(name: str) -> list[LabRun]:
         if name not in cache:
-            course_set = lab.course_set(name)
-            cache[name] = [run_course(lab, course_set, course, submission, strict=False) for course in course_set.runs]
+            cache[name] = run_courses(lab, lab.course_set(name), submission)
         return cache[name]
 
     # in the spec's order (a submission that hangs is stopped where it first hangs): the function

@@ -58,6 +58,10 @@ KINDS = CALL_KINDS
 
 Isolation = Literal["auto", "bwrap", "landlock", "rlimits"]
 
+#: A call of :meth:`IsolatedSubmission.call_methods` that waits (sleeps, blocks) instead of
+#: computing is stopped once the request has taken this many times its calls' CPU limits.
+WAIT_FACTOR = 4.0
+
 _PACKAGE_DIR = Path(__file__).resolve().parent.parent  # the grader's own package
 
 
@@ -326,15 +330,9 @@ class IsolatedSubmission(ChildProcess):
                     timeout: float | None = None) -> CallResult:
         """Call ``method_name(*args)`` on an object made by :meth:`create`."""
         label = f"{handle.label}.{method_name}"
-        if not handle.ok:
-            r = handle.result
-            return CallResult(False, None, f"cannot call {label}: {r.error}", r.kind, r.line, "", label)
-        if handle.generation != self._generation and self._proc is not None:
-            return CallResult(False, None, f"cannot call {label}: the {handle.class_name} object was "
-                              "lost when the submission was restarted", "crashed", None, "", label)
-        if (handle.generation, handle.id) in self._dropped:
-            return CallResult(False, None, f"cannot call {label}: the {handle.class_name} object no "
-                              "longer exists", "missing", None, "", label)
+        refused = self._refused_method(handle, label)
+        if refused is not None:
+            return refused
         return self._request({"op": "method", "handle": handle.id, "name": str(method_name),
                               "args": _plain_args(args)}, label=label, timeout=timeout,
                              missing_name=method_name, handle=handle)
@@ -348,43 +346,134 @@ class IsolatedSubmission(ChildProcess):
         if handle.ok and handle.id is not None:
             self._dropped.add((handle.generation, handle.id))
 
+    def call_methods(self, calls: Sequence[tuple[ObjectHandle, str, Sequence[Any]]]) -> list[CallResult]:
+        """Several method calls in one round trip: ``calls`` are (handle, method name, args).
+
+        What closed-loop runs in lockstep use: one exchange per control tick for every run. Each
+        call is held to ``limits.call_wall_s`` of *CPU time* (so a busy machine cannot fail it);
+        one that waits instead is stopped when the whole request has taken WAIT_FACTOR times its
+        calls' limits. A call that stops the submission (over its limit, a crash, an exit) stops
+        it for the calls after it too, which are answered with why.
+        """
+        results: list[CallResult | None] = [None] * len(calls)
+        wire_calls, index = [], []
+        for k, (handle, name, args) in enumerate(calls):
+            label = f"{handle.label}.{name}"
+            early = self._refused_method(handle, label)
+            if early is not None:
+                results[k] = early
+                continue
+            wire_calls.append([handle.id, str(name), list(args)])  # plain data: encode() writes it as it is
+            index.append(k)
+        if wire_calls:
+            handle, name, _ = calls[index[0]]
+            label = f"{handle.label}.{name}"
+            limit = self.limits.call_wall_s
+            req = {"op": "methods", "calls": wire_calls, "cpu_limit": limit}
+            reply, failed, tail = self._exchange(req, label=label, timeout=WAIT_FACTOR * limit * len(wire_calls),
+                                                 missing_name=name, count_as=len(wire_calls))
+            replies = reply.get("replies") if reply is not None else None
+            if failed is None and not (isinstance(replies, list) and len(replies) <= len(wire_calls)):
+                failed = CallResult(False, None, f"{label}: the submission sent an unexpected reply", "bad_output",
+                                    None, tail, label)
+                self._stop(failed)
+            for j, k in enumerate(index):
+                handle, name, _ = calls[k]
+                label = f"{handle.label}.{name}"
+                if failed is not None:
+                    results[k] = replace(failed, label=label) if j == 0 else self._after_stop(label, failed)
+                    continue
+                if j >= len(replies):  # not called: an earlier call exited
+                    results[k] = self._after_stop(label, results[index[j - 1]])
+                    continue
+                sub = replies[j] if isinstance(replies[j], dict) else {}
+                r, stop = reply_result(sub, label, tail if j == 0 else "", name, False, handle.class_name, self._main,
+                                       self.limits)
+                results[k] = r
+                if stop:
+                    failed = r
+                    self._stop(r)
+            full = self._scratch_overfull() if failed is None else None
+            if full is not None:
+                self._stop(CallResult(False, None, f"{label}: {full}; the submission was stopped", "output_limit",
+                                      None, tail, label))
+        return [r for r in results if r is not None]
+
+    def _refused_method(self, handle: ObjectHandle, label: str) -> CallResult | None:
+        """Why ``handle`` cannot be called any more (None: it can)."""
+        if not handle.ok:
+            r = handle.result
+            return CallResult(False, None, f"cannot call {label}: {r.error}", r.kind, r.line, "", label)
+        if handle.generation != self._generation and self._proc is not None:
+            return CallResult(False, None, f"cannot call {label}: the {handle.class_name} object was "
+                              "lost when the submission was restarted", "crashed", None, "", label)
+        if (handle.generation, handle.id) in self._dropped:
+            return CallResult(False, None, f"cannot call {label}: the {handle.class_name} object no "
+                              "longer exists", "missing", None, "", label)
+        return None
+
+    @staticmethod
+    def _after_stop(label: str, cause: CallResult) -> CallResult:
+        return CallResult(False, None, f"{label} was not called: the submission was stopped ({cause.error})",
+                          cause.kind, None, "", label)
+
     def _request(self, req: dict, *, label: str, timeout: float | None, missing_name: str,
                  count: bool = True, is_import: bool = False,
                  handle: ObjectHandle | None = None) -> CallResult:
+        reply, failed, tail = self._exchange(req, label=label, timeout=timeout, missing_name=missing_name,
+                                             count_as=1 if count else 0, is_import=is_import, handle=handle)
+        if failed is not None:
+            return failed
+        assert reply is not None
+        r, stop = reply_result(reply, label, tail, missing_name, is_import,
+                               handle.class_name if handle is not None else None, self._main, self.limits)
+        if not stop:
+            full = self._scratch_overfull()
+            if full is None:
+                return r
+            r = CallResult(False, None, f"{label}: {full}; the submission was stopped",
+                           "output_limit", None, tail, label)
+        self._stop(r)
+        return r
+
+    def _exchange(self, req: dict, *, label: str, timeout: float | None, missing_name: str, count_as: int = 1,
+                  is_import: bool = False, handle: ObjectHandle | None = None
+                  ) -> tuple[dict | None, CallResult | None, str]:
+        """Send ``req`` and wait for its reply: (reply, None, output) or (None, why it failed, output).
+        A failure once the request was sent (and a spent time budget) stops the child."""
         if self._closed:
-            return CallResult(False, None, "the submission was already closed", "crashed", None, "", label)
+            return None, CallResult(False, None, "the submission was already closed", "crashed", None, "", label), ""
         if not is_import:
             imp = self.start()
             if not imp.ok:
-                return CallResult(False, None, f"{self._main} could not be imported: {imp.error}",
-                                  imp.kind, None, "", label)
+                return None, CallResult(False, None, f"{self._main} could not be imported: {imp.error}",
+                                        imp.kind, None, "", label), ""
         if self._proc is None:
             assert self._stopped is not None
             if not (self.restart and self._import_result is not None and self._import_result.ok):
                 s = self._stopped
-                return CallResult(False, None, f"the submission was stopped earlier: {s.error}",
-                                  s.kind, None, "", label)
+                return None, CallResult(False, None, f"the submission was stopped earlier: {s.error}",
+                                        s.kind, None, "", label), ""
             self._restarts += 1
             self._generation += 1
             self._stopped = None
             r = self._relaunch()
             if not r.ok:
-                return replace(r, label=label, error=f"restarting the submission failed: {r.error}")
+                return None, replace(r, label=label, error=f"restarting the submission failed: {r.error}"), ""
             if handle is not None:
-                return CallResult(False, None, f"cannot call {label}: the {handle.class_name} "
-                                  "object was lost when the submission was restarted",
-                                  "crashed", None, "", label)
+                return None, CallResult(False, None, f"cannot call {label}: the {handle.class_name} "
+                                        "object was lost when the submission was restarted",
+                                        "crashed", None, "", label), ""
         remaining = self.limits.total_wall_s - self._wall_used
         t = self.limits.call_wall_s if timeout is None else float(timeout)
         if remaining <= 0:
             r = CallResult(False, None, f"{label} was not called: the submission used up its total "
                            f"time budget of {secs(self.limits.total_wall_s)}", "timeout", None, "", label)
             self._stop(r)
-            return r
+            return None, r, ""
         budget_cut = remaining < t
         t = min(t, remaining)
-        if count:
-            self._calls += 1
+        self._calls += count_as
         self._seq += 1
         req["id"] = self._seq
         try:
@@ -405,7 +494,12 @@ class IsolatedSubmission(ChildProcess):
         finally:
             self._wall_used += time.monotonic() - t0
         tail = self._output.since(out_start)
-        if failure is None and reply is None:
+        if failure is None and reply is not None:
+            cpu = reply.get("cpu")
+            if isinstance(cpu, (int, float)) and math.isfinite(cpu):
+                self._cpu_reported = float(cpu)
+            return reply, None, tail
+        if failure is None:
             if budget_cut:
                 msg = (f"{label} did not return: the submission used up its total time budget of "
                        f"{secs(self.limits.total_wall_s)}")
@@ -420,23 +514,10 @@ class IsolatedSubmission(ChildProcess):
         elif failure == "death":
             rc = self._proc.poll() if self._proc is not None else None
             r = death_result(rc, self._launcher.exit_signal, label, tail, is_import, self.limits)
-        elif failure is not None:
-            r = CallResult(False, None, failure, "bad_output", None, tail, label)
         else:
-            assert reply is not None
-            cpu = reply.get("cpu")
-            if isinstance(cpu, (int, float)) and math.isfinite(cpu):
-                self._cpu_reported = float(cpu)
-            r, stop = reply_result(reply, label, tail, missing_name, is_import,
-                                   handle.class_name if handle is not None else None, self._main, self.limits)
-            if not stop:
-                full = self._scratch_overfull()
-                if full is None:
-                    return r
-                r = CallResult(False, None, f"{label}: {full}; the submission was stopped",
-                               "output_limit", None, tail, label)
+            r = CallResult(False, None, failure, "bad_output", None, tail, label)
         self._stop(r)
-        return r
+        return None, r, tail
 
     def _scratch_overfull(self) -> str | None:
         """Where no tmpfs limits the scratch folder, its files are counted after each call."""

@@ -26,7 +26,8 @@ class Limits:
     """Resource limits of one submission.  Units are in the field names."""
 
     call_wall_s: float = 1.0
-    """Wall time of one call [s]; also of the import unless ``import_wall_s`` is set."""
+    """Wall time of one call [s]; also of the import unless ``import_wall_s`` is set. The calls of
+    a lockstep batch (``IsolatedSubmission.call_methods``) are held to this much CPU time each."""
     import_wall_s: float | None = None
     """Wall time of the module import [s]; ``None``: the same as ``call_wall_s``."""
     total_wall_s: float = 60.0

@@ -15,9 +15,10 @@ from .limits import Limits, mib, secs
 from .proctable import signal_name
 from .protocol import CallResult
 
-__all__ = ["reply_result", "death_result", "article", "BOOTSTRAP_BROKEN"]
+__all__ = ["reply_result", "death_result", "article", "BOOTSTRAP_BROKEN", "CPU_OVER"]
 
 BOOTSTRAP_BROKEN = 70  # the child's exit status when its bootstrap failed (see _child.py)
+CPU_OVER = 71  # the child's exit status when a call of a batch ran over its CPU time (see _child.py)
 
 
 
@@ -46,6 +47,9 @@ def reply_result(reply: dict, label: str, tail: str, missing_name: str, is_impor
                        None, tail, label)
         return r, True
     kind = reply.get("kind")
+    if kind == "cpu_over":
+        return CallResult(False, None, f"{label} did not return within {secs(limits.call_wall_s)} of CPU time",
+                          "timeout", None, tail, label), True
     if kind == "missing":
         what = reply.get("what")
         if what == "method" and class_name is not None:
@@ -116,6 +120,9 @@ def death_result(rc: int | None, signal_of: Callable[[int], int | None], label: 
         if sig == signal.SIGXFSZ:
             extra = f" (it wrote a file larger than {mib(limits.file_bytes)})"
         desc = f"killed by {signal_name(sig)}{extra}"
+    elif rc == CPU_OVER:
+        return CallResult(False, None, f"{label} did not return within {secs(limits.call_wall_s)} of CPU time",
+                          "timeout", None, tail, label)
     elif rc == BOOTSTRAP_BROKEN:
         desc = (f"exit status {rc}: the grader's bootstrap in the submission's process failed, "
                 "most likely because the submission changed the Python runtime it shares")

@@ -39,8 +39,15 @@ class OutputLimit(Exception):
     """The submission printed more than it may."""
 
 
+def _numpy_plain(value: Any) -> Any:
+    """What json cannot write itself: numpy values as numbers and lists."""
+    if hasattr(value, "tolist") and getattr(type(value), "__module__", "").startswith("numpy"):
+        return value.tolist()
+    raise TypeError(f"cannot send {type(value).__name__} to a submission; use numbers, lists and dicts")
+
+
 def encode(message: dict[str, Any]) -> bytes:
-    body = json.dumps(message, separators=(",", ":"), allow_nan=True).encode()
+    body = json.dumps(message, separators=(",", ":"), allow_nan=True, default=_numpy_plain).encode()
     return HEADER.pack(len(body)) + body
 
 

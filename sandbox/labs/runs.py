@@ -20,17 +20,20 @@ from ..contracts import short_repr
 from ..geometry import Pose
 from ..grading.protocol import created
 from ..kinematics import pose_errors
-from ..runner import RunResult, goal_reached, run_controller
+from ..runner import LiveRun, RunResult, goal_reached
 from ..sim import Simulation
 from ..world import World, WorldError, load_world
 from .maps import map_run
 from .spec import Course, CourseSet, Lab, LabError, SpecError, fit_lab, fit_world, load_lab
-from .student import StudentController, call_failure, check_pose, missing_message, robot_dict, submission_for
+from .student import (StudentController, call_failure, call_methods, check_pose, missing_message, robot_dict,
+                      submission_for)
 
-__all__ = ["PLAYBACK_HZ", "LabRun", "TickInfo", "course_for_world", "planned_waypoints", "run_course", "run_lab",
+__all__ = ["PLAYBACK_HZ", "LabRun", "TickInfo", "course_for_world", "planned_waypoints", "run_course", "run_courses",
+           "run_lab",
            "run_lab_course"]
 
 PLAYBACK_HZ = 200  # [Hz] three-command playback rate (durations are rounded to 5 ms)
+LOCKSTEP_KINDS = ("controller", "waypoints", "obstacles")  # course kinds whose runs step together
 
 
 @dataclass(frozen=True)
@@ -244,9 +247,34 @@ def planned_waypoints(course: Course, course_set: CourseSet):
     return _plan_cache[key]
 
 
-def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission, seed: int, on_tick,
-                     strict: bool) -> LabRun:
-    """The student's controller object (lab 3) or waypoint state machine (lab 4), closed loop."""
+@dataclass
+class _ClosedLoop:
+    """A closed-loop run under way: the student's controller, the run it drives, and what its
+    LabRun needs at the end."""
+
+    course: Course
+    course_set: CourseSet
+    controller: StudentController
+    live: LiveRun
+    plan: Any
+    waypoints: tuple[Pose, ...]
+
+    def finish(self) -> LabRun:
+        course, course_set, controller = self.course, self.course_set, self.controller
+        result = self.live.result()
+        if course_set.kind != "obstacles":
+            return LabRun(course, course_set, result, plan=self.plan, waypoints=self.waypoints)
+        if controller.gave_up_at is not None:
+            result = replace(result, message=f"gave up at {controller.gave_up_at:.2f} s; "
+                                             + result.message.split("; ", 1)[-1])
+        return LabRun(course, course_set, result, gave_up_at=controller.gave_up_at,
+                      shortest=shortest_path_length(course))
+
+
+def _closed_loop_start(lab: Lab, course: Course, course_set: CourseSet, submission, seed: int, on_tick
+                       ) -> _ClosedLoop:
+    """The student's controller object (lab 3) or waypoint state machine (lab 4) made, and its
+    run set up; LabError when the object cannot be made."""
     name = course_set.entry
     if not submission.has(name):
         raise LabError(missing_message(submission, name))
@@ -282,16 +310,65 @@ def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission
         if plan is not None:
             meta["planned_length"] = plan.length
             meta["plan_path"] = plan.path.tolist()  # drawn by the renderer
-    result = run_controller(course.world, controller, seed=seed, time_limit=course_set.time_limit_for(course),
-                            position_tolerance=pos_tol, heading_tolerance=head_tol, settle_time=course_set.settle_time,
-                            sim=sim, early_stop=not obstacles,  # lab 5: wandering off round a wall is the method
-                            on_tick=tick_hook if on_tick is not None else None, meta=meta)
-    if not obstacles:
-        return LabRun(course, course_set, result, plan=plan, waypoints=waypoints)
-    if controller.gave_up_at is not None:
-        result = replace(result, message=f"gave up at {controller.gave_up_at:.2f} s; "
-                                         + result.message.split("; ", 1)[-1])
-    return LabRun(course, course_set, result, gave_up_at=controller.gave_up_at, shortest=shortest_path_length(course))
+    live = LiveRun(course.world, controller, seed=seed, time_limit=course_set.time_limit_for(course),
+                   position_tolerance=pos_tol, heading_tolerance=head_tol, settle_time=course_set.settle_time,
+                   sim=sim, progress_rule=not obstacles,  # lab 5: wandering off round a wall is the method
+                   on_tick=tick_hook if on_tick is not None else None, meta=meta)
+    return _ClosedLoop(course, course_set, controller, live, plan, waypoints)
+
+
+def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission, seed: int, on_tick,
+                     strict: bool) -> LabRun:
+    """One closed-loop run, its controller stepped tick by tick."""
+    run = _closed_loop_start(lab, course, course_set, submission, seed, on_tick)
+    live, controller = run.live, run.controller
+    while not live.finished:
+        live.advance(controller.step(live.observation))
+    return run.finish()
+
+
+def _lockstep(lab: Lab, course_set: CourseSet, submission, seed: int) -> list[LabRun]:
+    """Every closed-loop run of a course set driven together: each control tick, one exchange
+    with the submission steps every run still going. The runs are independent simulations, so
+    each trajectory is what the run would give alone (the student's objects share only their
+    module, as they do run after run)."""
+    done: dict[int, LabRun] = {}
+    going: dict[int, _ClosedLoop] = {}
+    for k, course in enumerate(course_set.runs):
+        try:
+            going[k] = _closed_loop_start(lab, course, course_set, submission, seed, None)
+        except LabError as exc:
+            done[k] = LabRun(course, course_set, None, str(exc))
+        else:
+            if going[k].live.finished:
+                done[k] = going.pop(k).finish()
+    while going:
+        order = list(going)
+        calls = [run.controller.calls(run.live.observation) for run in going.values()]
+        results = call_methods(submission, [call for run_calls in calls for call in run_calls])
+        at = 0
+        for k, run_calls in zip(order, calls):
+            run, mine = going[k], results[at:at + len(run_calls)]
+            at += len(run_calls)
+            try:
+                run.live.advance(run.controller.accept(run.live.observation, mine))
+            except LabError as exc:
+                done[k] = LabRun(run.course, course_set, None, str(exc))
+                del going[k]
+                continue
+            if run.live.finished:
+                done[k] = going.pop(k).finish()
+    return [done[k] for k in range(len(course_set.runs))]
+
+
+def run_courses(lab: Lab | int | str, course_set: CourseSet, submission, seed: int | None = None) -> list[LabRun]:
+    """Every run of a course set with a submission, as :func:`run_course` with ``strict=False``
+    gives them one by one; closed-loop runs are driven in lockstep (:func:`_lockstep`)."""
+    lab = load_lab(lab)
+    if course_set.kind not in LOCKSTEP_KINDS:
+        return [run_course(lab, course_set, course, submission, seed, strict=False) for course in course_set.runs]
+    submission = submission_for(lab, submission, capture_output=False, strict=True)
+    return _lockstep(lab, course_set, submission, course_set.seed if seed is None else seed)
 
 
 _shortest_cache: dict[World, float] = {}

@@ -30,7 +30,7 @@ from ..grading.protocol import CallResult, describe_failure, exception_result, f
 from ..robots import Robot
 from .spec import Lab, LabError
 
-__all__ = ["InProcessSubmission", "StudentController", "check_command", "check_pose", "load_solution",
+__all__ = ["InProcessSubmission", "StudentController", "call_methods", "check_command", "check_pose", "load_solution",
            "reference_solution", "robot_dict", "submission_for"]
 
 WAYPOINT_PASS_RADIUS = 0.03  # [m] the step view counts a waypoint as passed within this
@@ -320,28 +320,49 @@ class StudentController:
             self.waypoint += 1
 
     def step(self, obs) -> tuple[float, float]:
+        return self.accept(obs, [self.submission.call_method(handle, name, *args)
+                                 for handle, name, args in self.calls(obs)])
+
+    def calls(self, obs) -> list[tuple[Any, str, tuple]]:
+        """The calls into the submission one tick takes: (handle, method, args) — its ``step``,
+        and on lab 5 a read of ``gave_up`` after it. :meth:`accept` takes their results."""
         data = obs.as_dict()
         if data["pose"] is None and self.ticks == 0 and self.start is not None:
             data["pose"] = list(self.start)
         if self.waypoints and self._true_pose is not None:
             self._track(self._true_pose())
+        calls = [(self.handle, "step", (data,))]
+        if self.watch_gave_up and self.gave_up_at is None:
+            calls.append((self.handle, "__getattribute__", ("gave_up",)))
+        return calls
+
+    def accept(self, obs, results: Sequence) -> tuple[float, float]:
+        """The checked wheel command from the results of :meth:`calls`; LabError when it failed."""
         name = f"{self.class_name}.step"
-        result = self.submission.call_method(self.handle, "step", data)
+        result = results[0]
         if not result.ok:
             raise call_failure(self.submission, name, result)
         self.last_command = check_command(result.value, name)
         self.ticks += 1
-        if self.watch_gave_up and self.gave_up_at is None and self._gave_up():
+        if len(results) > 1 and self._gave_up(results[1]):
             self.gave_up_at = obs.t + obs.dt
         return self.last_command
 
-    def _gave_up(self) -> bool:
+    def _gave_up(self, result) -> bool:
         """The object's ``gave_up`` attribute, read through the submission like every other value
         (a method call of ``__getattribute__``: the protocol only calls). True only if it is True."""
-        result = self.submission.call_method(self.handle, "__getattribute__", "gave_up")
         if not result.ok and result.kind not in ("exception", "missing"):
             raise call_failure(self.submission, f"{self.class_name}.gave_up", result)
         return result.ok and result.value is True
+
+
+def call_methods(submission, calls: Sequence[tuple[Any, str, Sequence]]) -> list:
+    """Results of (handle, method, args) calls, in one exchange where the submission can
+    (:meth:`~sandbox.grading.isolation.IsolatedSubmission.call_methods`), else one by one."""
+    batch = getattr(submission, "call_methods", None)
+    if batch is not None:
+        return batch(calls)
+    return [submission.call_method(handle, name, *args) for handle, name, args in calls]
 
 
 def missing_message(submission, name: str) -> str:

@@ -1,0 +1,141 @@
+"""Closed-loop runs driven in lockstep: one exchange with the student's process per control tick
+for every run of a course set (sandbox.labs.run_courses, IsolatedSubmission.call_methods).
+
+Lockstep must change nothing but the time a grading takes: each run's trajectory is bit for bit
+the one it gives alone, and a call that fails fails exactly as it would alone. A call of a batch
+is held to its limit in CPU time, so a busy machine cannot fail it.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sandbox.grading.isolation import IsolatedSubmission, Limits, bwrap_status
+from sandbox.labs import InProcessSubmission, load_lab, run_course, run_courses
+
+ROOT = Path(__file__).resolve().parent.parent
+CORPUS = ROOT / "tests" / "corpus"
+BWRAP_OK, _ = bwrap_status()
+MODE = "bwrap" if BWRAP_OK else "landlock"
+LIMITS = Limits(call_wall_s=5.0, import_wall_s=10.0, total_wall_s=120.0, cpu_s=60.0)
+
+
+def _same_runs(batched, alone) -> None:
+    assert len(batched) == len(alone)
+    for b, a in zip(batched, alone):
+        assert b.course.label == a.course.label
+        assert b.error == a.error
+        if a.result is None:
+            assert b.result is None
+            continue
+        assert (b.result.outcome, b.result.time, b.result.message) == (a.result.outcome, a.result.time,
+                                                                        a.result.message)
+        for column in ("t", "pose", "requested", "applied", "encoders", "slip", "bumped", "target", "estimate",
+                       "contacts", "phase"):
+            left, right = getattr(b.trajectory, column), getattr(a.trajectory, column)
+            assert np.array_equal(left, right, equal_nan=left.dtype.kind == "f"), column
+        assert b.gave_up_at == a.gave_up_at
+
+
+@pytest.mark.parametrize("lab, courses, solution", [
+    (3, "poses", CORPUS / "lab3_stop_short.py"),  # stops short: runs end early at different ticks
+    (3, "poses", CORPUS / "lab3_eta_flipped_atan.py"),  # raises on some courses (atan at dx = 0)
+    (4, "courses", CORPUS / "lab4_never_switches.py"),
+    (5, "courses", ROOT / "tests" / "mistakes" / "lab5_leaves_early.py"),  # gave_up read every tick
+])
+def test_lockstep_runs_are_the_runs_alone(lab, courses, solution):
+    spec = load_lab(lab)
+    course_set = spec.course_set(courses)
+    alone = [run_course(spec, course_set, course, InProcessSubmission(solution), strict=False)
+             for course in course_set.runs]
+    _same_runs(run_courses(spec, course_set, InProcessSubmission(solution)), alone)
+
+
+def test_lockstep_in_isolation_is_the_runs_alone():
+    spec = load_lab(3)
+    course_set = spec.course_set("poses")
+    solution = CORPUS / "lab3_eta_flipped_atan.py"
+    with IsolatedSubmission(solution, LIMITS, MODE) as student:
+        alone = [run_course(spec, course_set, course, student, strict=False) for course in course_set.runs]
+        calls = student.stats.calls
+        batched = run_courses(spec, course_set, student)
+        # the same calls were made (a create and the steps of every run) …
+        assert student.stats.calls - calls == calls
+    _same_runs(batched, alone)
+
+
+STEPPER = textwrap.dedent("""
+    import sys, time
+
+    class Stepper:
+        def __init__(self, mode):
+            self.mode = mode
+
+        def step(self, x):
+            if self.mode == "raise":
+                raise ValueError("no step for you")
+            if self.mode == "spin":
+                while True:
+                    pass
+            if self.mode == "exit":
+                sys.exit(3)
+            if self.mode == "sleep":
+                time.sleep(30)
+            return [x, self.mode]
+""")
+
+
+@pytest.fixture
+def stepper(tmp_path):
+    path = tmp_path / "stepper.py"
+    path.write_text(STEPPER)
+    return path
+
+
+def _batch(sub, modes):
+    handles = [sub.create("Stepper", mode) for mode in modes]
+    return sub.call_methods([(h, "step", (k,)) for k, h in enumerate(handles)])
+
+
+def test_a_batch_answers_each_call(stepper):
+    with IsolatedSubmission(stepper, LIMITS, MODE) as sub:
+        ok, raised, ok2 = _batch(sub, ["a", "raise", "b"])
+        assert (ok.ok, ok.value) == (True, [0, "a"])
+        assert raised.kind == "exception" and "ValueError: no step for you" in raised.error
+        assert "Stepper.step" in raised.error and raised.line is not None
+        assert (ok2.ok, ok2.value) == (True, [2, "b"])
+        assert sub.alive  # an exception stops nothing
+
+
+def test_a_call_over_its_cpu_time_is_named_and_stops_the_rest(stepper):
+    with IsolatedSubmission(stepper, replace(LIMITS, call_wall_s=0.3), MODE) as sub:
+        ok, spun, after = _batch(sub, ["a", "spin", "b"])
+        assert ok.ok and ok.value == [0, "a"]
+        assert spun.kind == "timeout" and spun.error == "Stepper.step did not return within 0.3 s of CPU time"
+        assert after.kind == "timeout" and after.error.startswith("Stepper.step was not called: the submission was "
+                                                                  "stopped")
+        assert not sub.alive
+        later = sub.call_method(sub.create("Stepper", "a"), "step", 1)
+        assert not later.ok and "stopped earlier" in later.error
+
+
+def test_an_exit_in_a_batch_stops_the_calls_after_it(stepper):
+    with IsolatedSubmission(stepper, LIMITS, MODE) as sub:
+        ok, exited, after = _batch(sub, ["a", "exit", "b"])
+        assert ok.ok
+        assert exited.kind == "crashed" and "sys.exit(3)" in exited.error
+        assert "was not called" in after.error
+        assert not sub.alive
+
+
+def test_a_call_that_waits_is_stopped_by_the_wall_clock(stepper):
+    limits = replace(LIMITS, call_wall_s=0.2)
+    with IsolatedSubmission(stepper, limits, MODE) as sub:
+        slept, = _batch(sub, ["sleep"])
+        assert slept.kind == "timeout" and "did not return within" in slept.error
+        assert not sub.alive
