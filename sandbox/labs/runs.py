@@ -337,6 +337,8 @@ def _lockstep(lab: Lab, course_set: CourseSet, submission, seed: int) -> list[La
     for k, course in enumerate(course_set.runs):
         try:
             going[k] = _closed_loop_start(lab, course, course_set, submission, seed, None)
+        except SpecError:
+            raise  # the course's fault (no path to plan): never charged to the student as a failed run
         except LabError as exc:
             done[k] = LabRun(course, course_set, None, str(exc))
         else:
