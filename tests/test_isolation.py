@@ -817,3 +817,44 @@ def test_grade_refuses_in_one_line_without_a_boundary(tmp_path: Path) -> None:
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert "refusing to run untrusted code without a kernel boundary" in r.stderr
     assert "--trusted-code" in r.stderr
+
+
+def test_graders_starting_together_build_the_staged_runtime_once(tmp_path, monkeypatch):
+    """Side by side (pytest workers, a batch's jobs) graders stage the runtime once: a second one
+    must never replace the copy the first one's submissions already run from."""
+    import tempfile
+    import threading
+
+    from sandbox.grading import runtime as rt_mod
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    monkeypatch.setattr(rt_mod, "_STAGED", {})
+    building, overlaps, builds = [], [], []
+    real_build = rt_mod._build_runtime
+
+    def slow_build(*args):
+        building.append(1)
+        overlaps.append(len(building))
+        builds.append(1)
+        time.sleep(0.2)  # widens the window in which another grader would come in
+        real_build(*args)
+        building.pop()
+
+    monkeypatch.setattr(rt_mod, "_build_runtime", slow_build)
+    rt = rt_mod.runtime(None)
+    roots, errors = [], []
+
+    def stage():
+        try:
+            roots.append(rt_mod.stage_runtime(rt).root)
+        except Exception as exc:  # pragma: no cover - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=stage) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors and len(set(roots)) == 1
+    assert builds == [1] and max(overlaps) == 1
+    assert os.path.isfile(os.path.join(roots[0], "COMPLETE"))

@@ -12,6 +12,8 @@ but its owner).
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import glob
 import hashlib
 import json
@@ -134,34 +136,55 @@ def stage_runtime(rt: Runtime) -> StagedRuntime:
     staged = StagedRuntime(root=root, executable=os.path.join(root, "bin", f"python{ver}"),
                            site=os.path.join(root, "site"), library_path=os.path.join(root, "lib"))
     if not _usable(root):
-        build = tempfile.mkdtemp(prefix=f".sandbox-runtime-{key}-", dir=tempfile.gettempdir())
-        try:
-            os.chmod(build, 0o755)
-            _link_tree_file(rt.executable, os.path.join(build, "bin", f"python{ver}"))
-            for lib in glob.glob(os.path.join(rt.base_prefix, "lib", f"libpython{ver}*.so*")):
-                _link_tree_file(lib, os.path.join(build, "lib", os.path.basename(lib)))
-            _link_tree(stdlib_main, os.path.join(build, "lib", f"python{ver}"), top_skip=_SKIP_STDLIB)
-            os.makedirs(os.path.join(build, "site"), mode=0o755, exist_ok=True)
-            for p in packages:
-                dest = os.path.join(build, "site", os.path.basename(p))
-                if os.path.isdir(p):
-                    _link_tree(p, dest, top_skip=set())
-                else:
-                    _link_tree_file(p, dest)
-            Path(build, "COMPLETE").write_text("staged by the sandbox grader\n")
-            if os.path.isdir(root):  # a stale or foreign copy: replace it
-                shutil.rmtree(root, ignore_errors=True)
-            try:
-                os.rename(build, root)
-            except OSError:
-                if not _usable(root):  # another grader won the race and made it: use theirs
-                    raise
-        except OSError as e:
-            raise RuntimeError_(f"cannot stage the Python runtime in {root}: {e}") from e
-        finally:
-            shutil.rmtree(build, ignore_errors=True)
+        with _build_lock(root):  # graders starting side by side: one builds, the others wait and reuse
+            if not _usable(root):
+                _build_runtime(rt, root, key, ver, stdlib_main, packages)
     _STAGED[key] = staged
     return staged
+
+
+@contextlib.contextmanager
+def _build_lock(root: str):
+    """An exclusive lock beside ``root`` while it is checked and built: without it a second grader
+    could remove a copy the first one's submissions already run from."""
+    fd = os.open(root + ".lock", os.O_CREAT | os.O_RDWR | os.O_NOFOLLOW, 0o600)
+    try:
+        if os.fstat(fd).st_uid != os.geteuid():
+            raise RuntimeError_(f"cannot stage the Python runtime: {root}.lock belongs to another user")
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _build_runtime(rt: Runtime, root: str, key: str, ver: str, stdlib_main: str, packages: list[str]) -> None:
+    """Build the staged copy in a private folder and move it into place whole."""
+    build = tempfile.mkdtemp(prefix=f".sandbox-runtime-{key}-", dir=tempfile.gettempdir())
+    try:
+        os.chmod(build, 0o755)
+        _link_tree_file(rt.executable, os.path.join(build, "bin", f"python{ver}"))
+        for lib in glob.glob(os.path.join(rt.base_prefix, "lib", f"libpython{ver}*.so*")):
+            _link_tree_file(lib, os.path.join(build, "lib", os.path.basename(lib)))
+        _link_tree(stdlib_main, os.path.join(build, "lib", f"python{ver}"), top_skip=_SKIP_STDLIB)
+        os.makedirs(os.path.join(build, "site"), mode=0o755, exist_ok=True)
+        for p in packages:
+            dest = os.path.join(build, "site", os.path.basename(p))
+            if os.path.isdir(p):
+                _link_tree(p, dest, top_skip=set())
+            else:
+                _link_tree_file(p, dest)
+        Path(build, "COMPLETE").write_text("staged by the sandbox grader\n")
+        if os.path.isdir(root):  # a stale or foreign copy: replace it
+            shutil.rmtree(root, ignore_errors=True)
+        try:
+            os.rename(build, root)
+        except OSError:
+            if not _usable(root):  # another grader won the race and made it: use theirs
+                raise
+    except OSError as e:
+        raise RuntimeError_(f"cannot stage the Python runtime in {root}: {e}") from e
+    finally:
+        shutil.rmtree(build, ignore_errors=True)
 
 
 def _usable(root: str) -> bool:
