@@ -72,6 +72,7 @@ class InProcessSubmission:
         self.call_timeout = call_timeout
         self._objects: dict[int, Any] = {}
         self._next = 1
+        self._folder = str(self.path.parent.resolve())
         try:
             self.module = load_solution(self.path)
             self.load_error: str | None = None
@@ -82,7 +83,7 @@ class InProcessSubmission:
         return self.module is not None and callable(getattr(self.module, name, None))
 
     def _run(self, fn: Callable, args: tuple, default_line: int | None, convert: bool = True) -> CallResult:
-        args = copy.deepcopy(args)
+        args = _copied(args)
         tail = _Tail()
         timer = (self.call_timeout is not None and threading.current_thread() is threading.main_thread()
                  and hasattr(signal, "setitimer"))
@@ -94,7 +95,7 @@ class InProcessSubmission:
             signal.setitimer(signal.ITIMER_REAL, self.call_timeout)
         try:
             with contextlib.ExitStack() as stack:
-                stack.enter_context(_NoSandbox(self.path.parent))
+                stack.enter_context(_NoSandbox(self._folder))
                 if self.capture_output:
                     stack.enter_context(contextlib.redirect_stdout(tail))
                     stack.enter_context(contextlib.redirect_stderr(tail))
@@ -159,6 +160,22 @@ class InProcessSubmission:
 
 
 _module_counter = itertools.count(1)
+_SCALARS = (int, float, bool, str, type(None))
+
+
+def _copied(value: Any) -> Any:
+    """A copy the student's code may change at will: plain data (what the engine sends) copied
+    directly, anything else deep-copied."""
+    kind = type(value)
+    if kind in _SCALARS:
+        return value
+    if kind is list:
+        return [_copied(v) for v in value]
+    if kind is tuple:
+        return tuple(_copied(v) for v in value)
+    if kind is dict:
+        return {k: _copied(v) for k, v in value.items()}
+    return copy.deepcopy(value)
 
 
 class _NoSandbox:
@@ -167,8 +184,8 @@ class _NoSandbox:
     same files with the same words. Only the student's own files (its folder) are refused; this
     process's own imports go through. Not a boundary — the isolation is — just the same answer."""
 
-    def __init__(self, folder: Path):
-        self.folder = str(folder.resolve())
+    def __init__(self, folder: str):
+        self.folder = folder  # resolved
         self.previous: Callable | None = None
 
     def _guarded(self, name, globals=None, locals=None, fromlist=(), level=0):
@@ -217,7 +234,7 @@ def load_solution(path: str | Path) -> ModuleType:
     writes_bytecode = sys.dont_write_bytecode
     sys.dont_write_bytecode = True
     try:
-        with _NoSandbox(path.parent):
+        with _NoSandbox(str(path.parent.resolve())):
             spec.loader.exec_module(module)
     except KeyboardInterrupt:
         sys.modules.pop(name, None)
