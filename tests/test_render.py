@@ -171,6 +171,41 @@ def test_incremental_i420_equals_converting_the_whole_frame(world_name):
         assert np.array_equal(fast, np.concatenate([y.ravel(), u.ravel(), v.ravel()])), f"t = {t}"
 
 
+def test_converting_rectangles_in_one_pass_gives_the_bytes_of_converting_the_whole_frame():
+    from sandbox.render._yuv import convert_rects, rgba_to_i420
+
+    rng = np.random.default_rng(5)
+    height, width = 60, 80
+    rgba = rng.integers(0, 256, size=(height, width, 4), dtype=np.uint8)
+    whole = np.concatenate([plane.ravel() for plane in rgba_to_i420(rgba)])
+    n = width * height
+    for _ in range(50):  # odd bounds, overlaps, rectangles off the frame or empty
+        rects = []
+        for _ in range(int(rng.integers(1, 6))):
+            r0, c0 = int(rng.integers(-4, height)), int(rng.integers(-4, width))
+            rects.append((r0, r0 + int(rng.integers(-2, 30)), c0, c0 + int(rng.integers(-2, 30))))
+        planes = np.zeros_like(whole)
+        convert_rects(rgba, planes, rects)
+        touched = np.zeros((height, width), dtype=bool)
+        for r0, r1, c0, c1 in rects:  # widened to even bounds, clipped
+            touched[max(0, r0 - r0 % 2):max(0, r1 + r1 % 2), max(0, c0 - c0 % 2):max(0, c1 + c1 % 2)] = True
+        chroma = touched[::2, ::2].ravel()
+        mask = np.concatenate([touched.ravel(), chroma, chroma])
+        assert np.array_equal(planes[mask], whole[mask]) and not planes[~mask].any(), rects
+
+
+def test_the_glyph_atlas_colours_are_the_glyphs_drawn_in_each_colour():
+    """The atlas draws its glyphs once and blends each colour from their coverage with the Agg
+    blender's arithmetic: the same bytes as drawing the glyphs in that colour."""
+    from sandbox.render._glyphs import GlyphAtlas, rendered_tiles
+    from sandbox.render._style import COLORS
+
+    colors = (COLORS["text"], COLORS["warn"])
+    atlas = GlyphAtlas((9, 19), 12.5, 5, colors, COLORS["panel"], weight="bold")
+    for k, color in enumerate(colors):
+        assert np.array_equal(atlas.tiles[k], rendered_tiles((9, 19), 12.5, 5, color, COLORS["panel"], "bold"))
+
+
 def test_pushed_boxes_are_drawn_where_they_are_now():
     from sandbox.render import FrameRenderer
     from sandbox.render.frame import COLORS

@@ -44,6 +44,7 @@ class Bar:
     col0: int
     col1: int
     saved: np.ndarray | None = None  # the static pixels under the bar and its tick
+    shown: tuple | None = None  # (fill start, fill end, tick column, saturated) as drawn now
 
     @property
     def rect(self) -> Rect:
@@ -202,39 +203,55 @@ class ReadoutPanel:
         """Keep the static pixels under the bars, from the freshly drawn figure ``buf`` (H×W×4)."""
         for bar in self.bars:
             bar.saved = buf[bar.row0 - 2:bar.row1 + 2, bar.col0 - 1:bar.col1 + 1].copy()
+            bar.shown = None  # not drawn yet
 
     def write(self, buf: np.ndarray, values: dict[str, tuple[str, str]]) -> list[Rect]:
         """Write each field's (text, colour) into ``buf``; returns the rectangles that changed
-        (the panel is not restored between frames, so an unchanged field is left alone)."""
+        (the panel is not restored between frames, so an unchanged field is left alone, and of a
+        changed one in the same colour only the span of characters that differ is written: each
+        glyph tile fills its cell, so the pixels are those of writing the whole field)."""
         atlas = self.atlas
         changed = []
         for i, f in enumerate(self.fields):
             value, color = values[f.key]
             value = value[:f.chars].ljust(f.chars)
-            if self._written.get(i) != (value, color):
-                atlas.put(buf, f.row, f.col, value, color)
-                self._written[i] = (value, color)
-                changed.append((f.row, f.row + atlas.cell_h, f.col, f.col + f.chars * atlas.cell_w))
+            old = self._written.get(i)
+            if old == (value, color):
+                continue
+            a, b = 0, len(value)
+            if old is not None and old[1] == color:
+                differ = [k for k, (x, y) in enumerate(zip(value, old[0])) if x != y]
+                a, b = differ[0], differ[-1] + 1
+            atlas.put(buf, f.row, f.col + a * atlas.cell_w, value[a:b], color)
+            self._written[i] = (value, color)
+            changed.append((f.row, f.row + atlas.cell_h, f.col + a * atlas.cell_w, f.col + b * atlas.cell_w))
         return changed
 
     def draw_bars(self, buf: np.ndarray, requested: np.ndarray, applied: np.ndarray, saturated: np.ndarray,
                   limit: float, colors: dict[str, np.ndarray]) -> list[Rect]:
         """The wheel bars: applied speed as a fill, requested as a tick, both as a fraction of
-        ``limit`` [rad/s]; ``colors`` maps palette names to RGBA. Returns the rectangles touched."""
+        ``limit`` [rad/s]; ``colors`` maps palette names to RGBA. A bar that would look the same
+        is left alone. Returns the rectangles touched."""
+        touched = []
         for bar in self.bars:
             i = 0 if bar.key == "L" else 1
-            buf[bar.row0 - 2:bar.row1 + 2, bar.col0 - 1:bar.col1 + 1] = bar.saved
             mid = (bar.col0 + bar.col1) // 2
             half = (bar.col1 - bar.col0) // 2
             a = float(np.clip(applied[i] / limit, -1.0, 1.0)) if limit > 0 and math.isfinite(applied[i]) else 0.0
             end = mid + int(round(a * half))
             lo, hi = (end, mid) if end < mid else (mid + 1, end + 1)
-            if hi > lo:
-                buf[bar.row0:bar.row1, lo:hi] = colors["warn" if saturated[i] else "bar"]
             q = float(np.clip(requested[i] / limit, -1.0, 1.0)) if limit > 0 and math.isfinite(requested[i]) else 0.0
             tick = min(max(mid + int(round(q * half)), bar.col0), bar.col1 - 2)
+            shown = (lo, hi, tick, bool(saturated[i]))
+            if shown == bar.shown:
+                continue
+            buf[bar.row0 - 2:bar.row1 + 2, bar.col0 - 1:bar.col1 + 1] = bar.saved
+            if hi > lo:
+                buf[bar.row0:bar.row1, lo:hi] = colors["warn" if saturated[i] else "bar"]
             buf[bar.row0 - 2:bar.row1 + 2, tick:tick + 2] = colors["warn" if saturated[i] else "text"]
-        return [bar.rect for bar in self.bars]
+            bar.shown = shown
+            touched.append(bar.rect)
+        return touched
 
 
 def command_row(trajectory: "Trajectory", row: int) -> int:

@@ -46,7 +46,7 @@ class Pen:
         path.should_simplify = False  # a longer trail must not re-simplify (re-raster) its older part
         self.renderer.draw_path(self.gc, path, self.identity, self.face)
         if self.marks is not None and len(vertices):
-            lo, hi = np.nanmin(vertices, axis=0), np.nanmax(vertices, axis=0)
+            lo, hi = np.fmin.reduce(vertices, axis=0), np.fmax.reduce(vertices, axis=0)  # NaNs skipped
             self.marks.append((lo[0] - self.pad, hi[0] + self.pad, lo[1] - self.pad, hi[1] + self.pad))
 
 
@@ -71,6 +71,6 @@ def closed(vertices: np.ndarray) -> np.ndarray:
 
 def bbox(pts_px: np.ndarray, pad: float) -> tuple[float, float, float, float]:
     """The box (x0, x1, y0, y1) [display px] around the points, ``pad`` wider on every side."""
-    lo, hi = np.nanmin(pts_px, axis=0), np.nanmax(pts_px, axis=0)
+    lo, hi = np.fmin.reduce(pts_px, axis=0), np.fmax.reduce(pts_px, axis=0)  # NaNs skipped
     return lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad
 

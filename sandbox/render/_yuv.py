@@ -1,6 +1,13 @@
-"""RGBA → planar I420 (BT.709, limited range) for H.264, a whole frame or only rectangles of it."""
+"""RGBA → planar I420 (BT.709, limited range) for H.264, a whole frame or only rectangles of it.
+
+:func:`rgba_to_i420` converts an array; :func:`convert_rects` converts several rectangles of a
+frame into an I420 buffer in one vectorised pass (the same arithmetic, so the same bytes): a frame
+of a video changes in a dozen small rectangles, and one pass over all of them costs a fraction of
+a dozen conversions, each paying numpy's per-call overhead ~25 times."""
 
 from __future__ import annotations
+
+import sys
 
 import numpy as np
 
@@ -29,23 +36,6 @@ def rgba_to_i420(rgba: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return y.astype(np.uint8), u.astype(np.uint8), v.astype(np.uint8)
 
 
-def convert_rect(rgba: np.ndarray, planes: np.ndarray, rect: tuple[int, int, int, int]) -> None:
-    """Convert the RGBA pixels (H×W×4) of ``rect`` (rows r0:r1, columns c0:c1, widened to even
-    bounds and clipped to the frame) into the flat I420 buffer ``planes`` (Y, then U, then V)."""
-    height, width = rgba.shape[:2]
-    r0, r1, c0, c1 = rect
-    r0, c0 = max(0, r0 - r0 % 2), max(0, c0 - c0 % 2)
-    r1, c1 = min(height, r1 + r1 % 2), min(width, c1 + c1 % 2)
-    if r1 <= r0 or c1 <= c0:
-        return
-    n = width * height
-    y = planes[:n].reshape(height, width)
-    u = planes[n:n + n // 4].reshape(height // 2, width // 2)
-    v = planes[n + n // 4:].reshape(height // 2, width // 2)
-    y[r0:r1, c0:c1], u[r0 // 2:r1 // 2, c0 // 2:c1 // 2], v[r0 // 2:r1 // 2, c0 // 2:c1 // 2] = \
-        rgba_to_i420(rgba[r0:r1, c0:c1])
-
-
 def merge_rects(rects: list[tuple[int, int, int, int]]) -> list[tuple[int, int, int, int]]:
     """Merge overlapping (r0, r1, c0, c1) rectangles (fewer, larger conversions)."""
     rects = [r for r in rects if r[1] > r[0] and r[3] > r[2]]
@@ -63,3 +53,54 @@ def merge_rects(rects: list[tuple[int, int, int, int]]) -> list[tuple[int, int, 
             if merged:
                 break
     return rects
+
+
+def _even_blocks(rect: tuple[int, int, int, int], height: int, width: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The 2×2 blocks that cover ``rect`` (rows r0:r1, columns c0:c1, widened to even bounds and
+    clipped to the frame): their flat indices over the H/2×W/2 chroma grid and the flat pixel
+    indices of their top-left pixels; None if there are none."""
+    r0, r1, c0, c1 = rect
+    b0, b1 = max(0, r0) // 2, (min(height, r1) + 1) // 2
+    k0, k1 = max(0, c0) // 2, (min(width, c1) + 1) // 2
+    if b1 <= b0 or k1 <= k0:
+        return None
+    rows, cols = np.arange(b0, b1)[:, None], np.arange(k0, k1)
+    return (rows * (width // 2) + cols).ravel(), (rows * (2 * width) + 2 * cols).ravel()
+
+
+_Y_OFFSET = (16 << _S) + (1 << (_S - 1))  # the luma offset and rounding, in fixed point
+_C_OFFSET = (128 << (_S + 2)) + (1 << (_S + 1))  # the chroma offset and rounding, for sums of four pixels
+_RGB_SHIFTS = (0, 8, 16) if sys.byteorder == "little" else (24, 16, 8)  # R, G, B in a pixel's 32-bit word
+
+
+def convert_rects(rgba: np.ndarray, planes: np.ndarray, rects: list[tuple[int, int, int, int]]) -> None:
+    """Convert the RGBA pixels (H×W×4, C-contiguous) of every rectangle in ``rects`` (rows r0:r1,
+    columns c0:c1, widened to even bounds and clipped to the frame) into the flat I420 buffer
+    ``planes`` (Y, then U, then V), in one pass: exactly the
+    bytes that converting each rectangle, or the whole frame, with :func:`rgba_to_i420` gives.
+    Overlapping rectangles are converted twice, to the same values."""
+    height, width = rgba.shape[:2]
+    pieces = [p for p in (_even_blocks(r, height, width) for r in rects) if p is not None]
+    if not pieces:
+        return
+    blocks = np.concatenate([p[0] for p in pieces])
+    corner = np.concatenate([p[1] for p in pieces])  # pixel index of each block's top-left pixel
+    pixels = np.concatenate([corner, corner + 1, corner + width, corner + width + 1])
+    packed = rgba.reshape(-1).view(np.int32).take(pixels)  # one 32-bit word per pixel: R in the low byte
+    r, g, b = ((packed >> shift) & 255 for shift in _RGB_SHIFTS)
+    y = r * _CY[0]
+    y += g * _CY[1]
+    y += b * _CY[2]
+    y += _Y_OFFSET
+    y >>= _S
+    planes.put(pixels, y)  # the luma plane is H×W: a pixel's index is its luma's
+    count = len(blocks)
+    rs, gs, bs = (c.reshape(4, count).sum(axis=0) for c in (r, g, b))
+    n = width * height
+    for base, k in ((n, _CU), (n + n // 4, _CV)):
+        c = rs * k[0]
+        c += gs * k[1]
+        c += bs * k[2]
+        c += _C_OFFSET
+        c >>= _S + 2
+        planes.put(base + blocks, c)

@@ -6,8 +6,9 @@ restores that cache, draws what moves (trail tail, contacts, pushed boxes, targe
 estimate, robot) as paths straight onto the Agg renderer, and writes the readout values from
 a pre-rendered glyph atlas into the pixel buffer, so no per-frame ``Artist`` or ``Text`` is
 laid out. The trail already driven is baked into the cached background in chunks of rows, so
-its cost does not grow with time. For video, :meth:`FrameRenderer.frame_yuv420` converts only
-the regions that changed to I420, against a cached I420 copy of the background. For a live run
+its cost does not grow with time. Within a chunk only the boxes drawn over in the previous frame are
+restored. For video, :meth:`FrameRenderer.frame_yuv420` keeps one I420 frame up to date by
+converting, in one pass, only the rectangles that may have changed since the last one. For a live run
 (an environment's ``render()``), :meth:`FrameRenderer.set_trajectory` shows the grown record
 while keeping all of that.
 
@@ -39,7 +40,7 @@ from ._pens import Pen, bbox, closed, polygon_codes, segment_codes
 from ._samples import RunSamples
 from ._style import COLORS, DPI, MONO, MONO_ADVANCE, PT, px_to_pt, ui_scale
 from ._style import rgba as _rgba
-from ._yuv import convert_rect, merge_rects, rgba_to_i420
+from ._yuv import convert_rects, merge_rects, rgba_to_i420
 from .analysis import (_contact_points, _waypoint_progress, box_vertices, contact_points, current_waypoints,
                        error_series, reference_poses, run_plan, run_robot)
 
@@ -246,10 +247,11 @@ class FrameRenderer:
         self._static = self.canvas.copy_from_bbox(self._world_bbox)
         if self.panel is not None:
             self.panel.capture(np.asarray(self.canvas.buffer_rgba()))
-        self._yuv: np.ndarray | None = None  # I420 of the background (world: chunk; panel: as written)
-        self._yuv_out: np.ndarray | None = None
+        self._yuv: np.ndarray | None = None  # I420 of the canvas as it was at the last frame_yuv420 call
+        self._stale: list[tuple[int, int, int, int]] = []  # rectangles where the canvas may differ from _yuv
         self._chunk_key: int | None = None
-        self._chunk_bg = None
+        self._chunk_pixels: np.ndarray | None = None  # the chunk background's world area (rows × cols × 4)
+        self._drawn: list[tuple[int, int, int, int]] = []  # rectangles drawn over since the last restore
         m = ax.transData.get_affine().get_matrix()  # metres → display pixels (a pure scale and shift)
         self._affine = (float(m[0, 0]), float(m[0, 2]), float(m[1, 1]), float(m[1, 2]))
         self._make_pens()
@@ -319,6 +321,9 @@ class FrameRenderer:
         # triangle is near-equilateral at this size and can read backwards); the centre stays the body's
         self._heading_local = np.array([(0.95 * r, 0.0), (0.12 * r, 0.55 * r), (0.38 * r, 0.0), (0.12 * r, -0.55 * r)])
         self._poly4 = polygon_codes(4)
+        # both wheels as one path (one draw): each closed rectangle repeats its first corner
+        self._wheels_local = np.vstack([closed(w) for w in self._wheel_local])
+        self._wheels_codes = np.concatenate([self._poly4, self._poly4])
         self._arrow = polygon_codes(len(self._heading_local))
 
     # -- public
@@ -383,7 +388,7 @@ class FrameRenderer:
             start = self._chunk_key * self.chunk_rows
             if start > 0 and not (start < kept and appended
                                   and (contacts[len(old_contacts):, 0] > samples.t[start]).all()):
-                self._chunk_key = self._chunk_bg = None  # drawn again, whole, by the next frame
+                self._chunk_key = self._chunk_pixels = None  # drawn again, whole, by the next frame
 
         self.trajectory, self.samples = trajectory, samples
         self.contacts, self.contact_xy, self.slip = contacts, xy, slip
@@ -448,7 +453,7 @@ class FrameRenderer:
     def close(self) -> None:
         """Drop the figure and the cached backgrounds."""
         self.figure.clear()
-        self._static = self._chunk_bg = None
+        self._static = self._chunk_pixels = None
 
     # -- per frame
 
@@ -487,7 +492,8 @@ class FrameRenderer:
                     pix = self._to_px(self.contact_xy[done])
                     _, first = np.unique(np.round(pix), axis=0, return_index=True)
                     self._crosses(self.pen_contact, pix[np.sort(first)], self.marker_px, True)
-            self._chunk_bg = self.canvas.copy_from_bbox(self._world_bbox)
+            r0, r1, c0, c1 = self._world_rows_cols
+            self._chunk_pixels = np.asarray(self.canvas.buffer_rgba())[r0:r1, c0:c1].copy()
             self._chunk_key = c
             self._chunk_dirty = None
             if prev is not None and c > prev:
@@ -502,8 +508,10 @@ class FrameRenderer:
                     if new.any():
                         self._chunk_dirty.append(bbox(self._to_px(self.contact_xy[new]),
                                                        self.marker_px + self.pen_contact.pad))
-        else:
-            self.canvas.restore_region(self._chunk_bg)
+        else:  # the same background: put back only what the last frame drew over
+            buf, (r0, _, c0, _) = np.asarray(self.canvas.buffer_rgba()), self._world_rows_cols
+            for a0, a1, b0, b1 in self._drawn:
+                buf[a0:a1, b0:b1] = self._chunk_pixels[a0 - r0:a1 - r0, b0 - c0:b1 - c0]
             self._chunk_dirty = []
         self._marks.clear()
         return start
@@ -536,15 +544,13 @@ class FrameRenderer:
         s = self.samples
         start = self._restore(row)
         buf = np.asarray(self.canvas.buffer_rgba())
-        if want_yuv and self._yuv is None:
-            self._yuv = np.empty(self.size[0] * self.size[1] * 3 // 2, dtype=np.uint8)
-            convert_rect(buf, self._yuv, (0, self.size[1], 0, self.size[0]))
-        elif self._yuv is not None:  # keep the I420 background in step with the RGBA one
-            if self._chunk_dirty is None:
-                convert_rect(buf, self._yuv, self._world_rows_cols)
-            else:
-                for box in self._chunk_dirty:
-                    convert_rect(buf, self._yuv, self._rect(box))
+        # what may differ from the last frame: the last frame's drawing, put back by _restore, and
+        # what the chunk background added; then this frame's drawing and panel
+        changed = list(self._drawn)
+        if self._chunk_dirty is None:
+            changed.append(self._world_rows_cols)
+        else:
+            changed += [self._rect(box) for box in self._chunk_dirty]
         pose = s.pose_at(time)
         if self.show_trail:
             self._draw_trail(start, row, pose if time > s.t[row] else None)
@@ -576,36 +582,37 @@ class FrameRenderer:
         self._circle(self.pen_body_bumped if bumped else self.pen_body, self._to_px(pose[:2]), r_px)
         c, sn = math.cos(pose[2]), math.sin(pose[2])
         rot = np.array([[c, sn], [-sn, c]])
-        for local in self._wheel_local:
-            self.pen_wheel.draw(closed(self._to_px(local @ rot + pose[:2])), self._poly4)
+        self.pen_wheel.draw(self._to_px(self._wheels_local @ rot + pose[:2]), self._wheels_codes)
         self.pen_heading.draw(closed(self._to_px(self._heading_local @ rot + pose[:2])), self._arrow)
-        moved = [self._rect(box) for box in self._marks]
+        self._drawn = [self._rect(box) for box in self._marks]
+        changed += self._drawn
         if self.panel is not None:
-            moved += self._readout(buf, time, row, pose)
+            changed += self._readout(buf, time, row, pose)
+        if self._yuv is not None:
+            self._stale += changed
+            if len(self._stale) > 64:  # frames drawn without I420 pile up: convert everything once
+                self._stale = [(0, self.size[1], 0, self.size[0])]
         if not want_yuv:
             return buf
-        out = self._yuv_out
-        if out is None:
-            out = self._yuv_out = np.empty_like(self._yuv)
-        np.copyto(out, self._yuv)
-        for rect in merge_rects(moved):
-            convert_rect(buf, out, rect)
-        return out
+        if self._yuv is None:
+            self._yuv = np.empty(self.size[0] * self.size[1] * 3 // 2, dtype=np.uint8)
+            self._stale = [(0, self.size[1], 0, self.size[0])]
+        convert_rects(buf, self._yuv, merge_rects(self._stale))
+        self._stale = []
+        return self._yuv
 
     def _readout(self, buf: np.ndarray, time: float, row: int, pose: np.ndarray) -> list[tuple[int, int, int, int]]:
         """Write the changing readout values (glyph atlas) and the wheel bars into ``buf``;
-        returns the rectangles of the bars (the values are kept in step with the I420 copy)."""
+        returns the rectangles written."""
         panel = self.panel
         assert panel is not None
         tr = self.trajectory
         values = readout_values(tr, row, time, pose, self.world.goal, self.waypoints, int(self.current_wp[row]),
                                 self.samples.end, self.world.settings.position_tolerance)
-        for rect in panel.write(buf, values):  # the panel is not restored between frames
-            if self._yuv is not None:
-                convert_rect(buf, self._yuv, rect)
+        written = panel.write(buf, values)  # the panel is not restored between frames
         c = command_row(tr, row)
-        return panel.draw_bars(buf, tr.requested[c], tr.applied[row], tr.saturated[c],
-                               self.robot.max_wheel_speed, self._colors)
+        return written + panel.draw_bars(buf, tr.requested[c], tr.applied[row], tr.saturated[c],
+                                         self.robot.max_wheel_speed, self._colors)
 
 
 def _leading_equal(a: np.ndarray, b: np.ndarray, n: int) -> int:

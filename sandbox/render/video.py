@@ -143,7 +143,8 @@ def ffmpeg_command(out_path: str | Path, size: tuple[int, int], fps: float, *, c
 
 class FFmpegWriter:
     """Streams raw frames into ffmpeg from a writer thread (the pipe write releases the GIL,
-    so drawing the next frame overlaps writing this one)."""
+    so drawing the next frame overlaps writing this one). Frames are copied into a few buffers
+    that go round between the caller and the thread (no fresh allocation per frame)."""
 
     def __init__(self, command: list[str], frame_bytes: int, queue_size: int = 6):
         self.frame_bytes = frame_bytes
@@ -156,6 +157,9 @@ class FFmpegWriter:
         except (ImportError, OSError, AttributeError):
             pass
         self.queue: queue.Queue = queue.Queue(maxsize=queue_size)
+        self.spare: queue.Queue = queue.Queue()  # buffers written out, ready for the next frames
+        for _ in range(queue_size + 2):
+            self.spare.put(np.empty(frame_bytes, dtype=np.uint8))
         self.error: BaseException | None = None
         self.thread = threading.Thread(target=self._run, name="ffmpeg-writer", daemon=True)
         self.thread.start()
@@ -171,6 +175,7 @@ class FFmpegWriter:
                     stdin.write(item)
                 except BaseException as exc:  # ffmpeg died: keep draining so put() never blocks
                     self.error = exc
+            self.spare.put(item)
 
     def write(self, frame: np.ndarray) -> None:
         """Queue one frame of uint8 pixels (copied, so the caller may reuse its buffer)."""
@@ -178,7 +183,9 @@ class FFmpegWriter:
             raise ValueError(f"expected a frame of {self.frame_bytes} bytes, got {frame.nbytes}")
         if self.error is not None:
             self.close()
-        self.queue.put(frame.tobytes())
+        buffer = self.spare.get()
+        np.copyto(buffer, frame.reshape(-1).view(np.uint8))
+        self.queue.put(buffer)
 
     def close(self) -> None:
         """Finish the stream, wait for ffmpeg, raise with its message if it failed."""
