@@ -1,19 +1,24 @@
 """Rendering speed: drawing, encoding and end-to-end frames per second for an MP4 of a run.
 
     .venv/bin/python bench/bench_render.py                # 60 s of cluttered.toml, 30 fps, 800×600
-    .venv/bin/python bench/bench_render.py --seconds 20 --size 1280x720 --gif
+    .venv/bin/python bench/bench_render.py --seconds 20 --size 1280x720 --gif --repeat 5
 
 A synthetic 60 s trajectory (20 Hz control, a go-to-point drive back and forth through the free
 space of worlds/cluttered.toml) stands in for a physics run. Wall-clock frames per second
 depend on what else the machine runs, so the CPU time per frame is printed as well
-(this process plus ffmpeg). Not a test: nothing is asserted.
+(this process plus ffmpeg). The encoder alone (the same ffmpeg command fed ready I420 frames)
+and the end-to-end render are run ``--repeat`` times, alternately; their medians and the ratio
+of end to end to the encoder alone are printed, in frames per second (wall) and in CPU per
+frame, with the load average. Not a test: nothing is asserted.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import resource
+import statistics
 import sys
 import tempfile
 import time
@@ -80,10 +85,11 @@ def main() -> None:
     parser.add_argument("--preset", default="veryfast", help="libx264 preset")
     parser.add_argument("--gif", action="store_true", help="also time a GIF of the same run")
     parser.add_argument("--keep", type=Path, help="write the MP4 here instead of a temporary file")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of the encoder alone and of the end to end")
     parser.add_argument("--quick", action="store_true", help="1 s at 160×120: does the benchmark still work?")
     args = parser.parse_args()
     if args.quick:
-        args.seconds, args.size = 1.0, "160x120"
+        args.seconds, args.size, args.repeat = 1.0, "160x120", 1
     size = tuple(int(v) for v in args.size.lower().split("x"))
 
     from sandbox.render import FrameRenderer, render_video
@@ -106,32 +112,38 @@ def main() -> None:
 
     renderer = FrameRenderer(world, run, size=size)
     t0, c0 = time.perf_counter(), cpu()
-    keep: list[np.ndarray] = []
-    for k, t in enumerate(times):
-        frame = renderer.frame_yuv420(float(t))
-        if k < 300:
-            keep.append(frame.copy())  # frames for the encoder-only measurement
+    for t in times:
+        renderer.frame_yuv420(float(t))
     yuv_s, yuv_cpu = time.perf_counter() - t0, cpu() - c0
+    renderer = FrameRenderer(world, run, size=size)
+    keep = [renderer.frame_yuv420(float(t)).copy() for t in times[:300]]  # for the encoder alone
 
+    load_before = os.getloadavg()
+    encoder: list[tuple[float, float]] = []
+    end_to_end: list[tuple[float, float]] = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "bench.mp4"
-        t0, c0 = time.perf_counter(), cpu()
-        writer = FFmpegWriter(ffmpeg_command(out, size, args.fps, preset=args.preset), size[0] * size[1] * 3 // 2)
-        for k in range(n):
-            writer.write(keep[k % len(keep)])
-        writer.close()
-        enc_s, enc_cpu = time.perf_counter() - t0, cpu() - c0
-
         target = args.keep or Path(tmp) / "run.mp4"
-        t0, c0 = time.perf_counter(), cpu()
-        render_video(world, run, target, fps=args.fps, size=size, progress=False, preset=args.preset)
-        e2e_s, e2e_cpu = time.perf_counter() - t0, cpu() - c0
+        for _ in range(max(1, args.repeat)):  # alternately, so that both see the same load
+            t0, c0 = time.perf_counter(), cpu()
+            writer = FFmpegWriter(ffmpeg_command(out, size, args.fps, preset=args.preset), size[0] * size[1] * 3 // 2)
+            for k in range(n):
+                writer.write(keep[k % len(keep)])
+            writer.close()
+            encoder.append((time.perf_counter() - t0, cpu() - c0))
+
+            t0, c0 = time.perf_counter(), cpu()
+            render_video(world, run, target, fps=args.fps, size=size, progress=False, preset=args.preset)
+            end_to_end.append((time.perf_counter() - t0, cpu() - c0))
         mp4_bytes = target.stat().st_size
 
         if args.gif:
             t0 = time.perf_counter()
             gif = render_video(world, run, Path(tmp) / "run.gif", fps=args.fps, size=size, progress=False)
             gif_s, gif_bytes = time.perf_counter() - t0, gif.stat().st_size
+    load_after = os.getloadavg()
+    enc_s, enc_cpu = (statistics.median(v) for v in zip(*encoder))
+    e2e_s, e2e_cpu = (statistics.median(v) for v in zip(*end_to_end))
 
     def row(name: str, seconds: float, cpu_s: float | None = None) -> None:
         extra = f"   {1000 * cpu_s / n:5.2f} ms CPU/frame" if cpu_s is not None else ""
@@ -142,6 +154,9 @@ def main() -> None:
     row("drawing + I420 of changes", yuv_s, yuv_cpu)
     row("encoding (pipe + libx264)", enc_s, enc_cpu)
     row("end to end (render_video)", e2e_s, e2e_cpu)
+    print(f"  end to end / encoder alone:  {enc_s / e2e_s:.2f}× in frames/s (wall), {enc_cpu / e2e_cpu:.2f}× in CPU "
+          f"per frame (medians of {len(encoder)} alternate runs each; the renderer's set-up included); load average "
+          f"{load_before[0]:.2f} before, {load_after[0]:.2f} after")
     print(f"  MP4 {mp4_bytes / 1e6:.2f} MB for {n / args.fps:.1f} s of video"
           + (f"; written to {args.keep}" if args.keep else ""))
     if args.gif:
