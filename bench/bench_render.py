@@ -9,7 +9,10 @@ depend on what else the machine runs, so the CPU time per frame is printed as we
 (this process plus ffmpeg). The encoder alone (the same ffmpeg command fed ready I420 frames)
 and the end-to-end render are run ``--repeat`` times, alternately; their medians and the ratio
 of end to end to the encoder alone are printed, in frames per second (wall) and in CPU per
-frame, with the load average. Not a test: nothing is asserted.
+frame, with the load average. Then the plan figure of ``sandbox plan maze`` (PNG, warm: the
+median of ``--repeat`` saves after a first one) beside a reference from the same run: the same
+size of figure with one empty axes, saved the same way (what any matplotlib PNG costs).
+Not a test: nothing is asserted.
 """
 
 from __future__ import annotations
@@ -74,6 +77,47 @@ def cpu() -> float:
     """CPU seconds used so far by this process and its finished children (ffmpeg)."""
     me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def figure_times(save, repeat: int) -> tuple[float, float, float]:
+    """(first wall, median wall, median CPU) [s] of ``save()`` called 1 + ``repeat`` times."""
+    t0 = time.perf_counter()
+    save()
+    first = time.perf_counter() - t0
+    walls, cpus = [], []
+    for _ in range(max(1, repeat)):
+        t0, c0 = time.perf_counter(), cpu()
+        save()
+        walls.append(time.perf_counter() - t0)
+        cpus.append(cpu() - c0)
+    return first, statistics.median(walls), statistics.median(cpus)
+
+
+def bench_plan_figure(repeat: int, folder: Path) -> None:
+    """The plan figure of ``sandbox plan maze`` against an empty figure of the same size."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from sandbox.planning import plan
+    from sandbox.render.plan import plan_figure, save_plan_figure
+
+    world = load_world("maze")
+    result = plan(world)
+    size = plan_figure(world, result).get_size_inches()
+
+    def empty() -> None:
+        fig = Figure(figsize=size, dpi=100, facecolor="white")
+        FigureCanvasAgg(fig)
+        fig.add_axes((0.1, 0.1, 0.8, 0.8))
+        fig.savefig(folder / "empty.png", dpi=100)
+
+    load = os.getloadavg()[0]
+    plan_first, plan_wall, plan_cpu = figure_times(lambda: save_plan_figure(world, result, folder / "plan.png"), repeat)
+    _, empty_wall, empty_cpu = figure_times(empty, repeat)
+    print(f"plan figure (maze, {size[0] * 100:.0f}×{size[1] * 100:.0f} px PNG): first {plan_first:.3f} s; warm "
+          f"{plan_wall:.3f} s wall, {plan_cpu:.3f} s CPU (median of {max(1, repeat)}); an empty figure of that size "
+          f"{empty_wall:.3f} s wall, {empty_cpu:.3f} s CPU ({plan_wall / empty_wall:.1f}× in wall); load average "
+          f"{load:.2f}")
 
 
 def main() -> None:
@@ -161,6 +205,8 @@ def main() -> None:
           + (f"; written to {args.keep}" if args.keep else ""))
     if args.gif:
         print(f"  {'GIF end to end':<28} {n / gif_s:7.0f} frames/s   ({gif_s:6.2f} s), {gif_bytes / 1e6:.2f} MB")
+    with tempfile.TemporaryDirectory() as tmp:
+        bench_plan_figure(args.repeat if not args.quick else 1, Path(tmp))
 
 
 if __name__ == "__main__":

@@ -1188,8 +1188,8 @@ def _result(world: World, request: _Request, outcome: _Outcome, checks: int) -> 
         found = f"{name} found a {outcome.length:.2f} m path"
     else:  # millimetres when centimetres would show two equal lengths
         digits = 2 if round(outcome.refined_from, 2) != round(outcome.length, 2) else 3
-        found = (f"{name} found a {outcome.refined_from:.{digits}f} m path and a BFMT* pass a shorter one: "
-                 f"{outcome.length:.{digits}f} m")
+        found = (f"{name} found a {outcome.refined_from:.{digits}f} m path, a BFMT* pass a "
+                 f"{outcome.length:.{digits}f} m one")
     message = (f"{found} with {n} waypoint{'s' if n != 1 else ''} in {_fmt_time(outcome.time)} ({checks} validity checks)"
                + (": the direct motion is clear" if outcome.direct else ""))
     return PlanResult(solved=True, path=curve, waypoints=waypoints, length=outcome.length,

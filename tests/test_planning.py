@@ -83,8 +83,8 @@ def test_every_world_is_solved_by_every_planner(name, planner):
     else:  # the optimizing pass after RRTConnect's or RRT's first solution found a shorter path
         assert planner in ("RRTConnect", "RRT") and result.refined_from > result.length
         digits = 2 if round(result.refined_from, 2) != round(result.length, 2) else 3
-        assert result.message.startswith(f"{planner} found a {result.refined_from:.{digits}f} m path and a BFMT* "
-                                         f"pass a shorter one: {result.length:.{digits}f} m with {n} waypoint")
+        assert result.message.startswith(f"{planner} found a {result.refined_from:.{digits}f} m path, a BFMT* "
+                                         f"pass a {result.length:.{digits}f} m one with {n} waypoint")
     assert "\n" not in result.message
     assert result.reproducible == (planner != "PRMstar")
 

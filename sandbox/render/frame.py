@@ -108,13 +108,13 @@ def draw_world(ax: "Axes", world: "World", *, movable: bool = True, start_goal: 
     artists: list = []
     floor = Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, facecolor=COLORS["floor"],
                       edgecolor=COLORS["wall"], linewidth=2.0 * scale, zorder=0.5)
-    ax.add_patch(floor)
+    ax.add_artist(floor)  # add_artist, not add_patch: the limits are set below, so no data-limit updates
     artists.append(floor)
     for obstacle in world.obstacles:
         if obstacle.movable and not movable:
             continue
         patch = obstacle_patch(obstacle, scale, zorder=1.0)
-        ax.add_patch(patch)
+        ax.add_artist(patch)
         artists.append(patch)
     if start_goal:
         artists += draw_pose_marker(ax, world.start, robot.radius, COLORS["start"], scale, label="start")

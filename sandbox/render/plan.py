@@ -27,6 +27,7 @@ def plan_figure(world: "World", plan_result: Any, *, width: float = 6.0, dpi: in
     ``width`` is the map's width [in] (less for tall worlds); the figure fits the world's aspect.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import PatchCollection
     from matplotlib.figure import Figure
     from matplotlib.patches import Circle
 
@@ -45,10 +46,14 @@ def plan_figure(world: "World", plan_result: Any, *, width: float = 6.0, dpi: in
     wp = np.array([tuple(w)[:3] if len(w) >= 3 else (w[0], w[1], math.nan) for w in waypoints], dtype=float)
     wp = wp.reshape(-1, 3)
     radius = world.robot.radius
-    for x, y, _ in wp:
-        ax.add_patch(Circle((x, y), radius, facecolor=COLORS["path"], alpha=0.10, edgecolor=COLORS["path"],
-                            linewidth=0.6, zorder=1.8))
+    if len(wp):  # the footprint at each waypoint: one collection, not a patch each (a third of the drawing)
+        ax.add_collection(PatchCollection([Circle((x, y), radius) for x, y, _ in wp], facecolor=COLORS["path"],
+                                          alpha=0.10, edgecolor=COLORS["path"], linewidth=0.6, zorder=1.8),
+                          autolim=False)
     draw_plan(ax, path, wp)
+    for axis in (ax.xaxis, ax.yaxis):  # only the ticks in view: matplotlib makes an object per tick it is given
+        low, high = sorted(axis.get_view_interval())
+        axis.set_ticks([t for t in axis.get_major_locator()() if low <= t <= high])
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.tick_params(labelsize=7)
