@@ -178,7 +178,6 @@ def test_converting_rectangles_in_one_pass_gives_the_bytes_of_converting_the_who
     height, width = 60, 80
     rgba = rng.integers(0, 256, size=(height, width, 4), dtype=np.uint8)
     whole = np.concatenate([plane.ravel() for plane in rgba_to_i420(rgba)])
-    n = width * height
     for _ in range(50):  # odd bounds, overlaps, rectangles off the frame or empty
         rects = []
         for _ in range(int(rng.integers(1, 6))):
