@@ -53,6 +53,10 @@ def test_reference_reaches_every_goal_on_both_robots_and_gives_up_on_the_sealed_
     sealed = reference_report.result("gives_up").runs[0]
     assert sealed.gave_up_at is not None and sealed.gave_up_at < sealed.course_set.time_limit_for(sealed.course)
     assert sealed.result.message.startswith("gave up at")
+    for name in ("gives_up", "gives_up_turtlebot"):  # it went round the pen before it gave up
+        run = reference_report.result(name).runs[0]
+        assert obstacles.swept_angle(run.trajectory, run.course.goal) >= obstacles.GIVE_UP_SWEEP
+        assert "1 of 1 runs went round the unreachable goal" in reference_report.result(name).feedback
 
 
 def test_reference_paths_are_within_twice_the_shortest(reference_report):
@@ -89,6 +93,28 @@ def test_endless_circling_fails_the_sealed_course():
     result = report.result("gives_up")
     assert not result.passed and "did not give up within the 120 s limit" in result.feedback
     assert result.mistakes and result.hint
+
+
+@pytest.mark.parametrize("name, tests, mistake", [
+    ("lab5_never_moves", ("few_bumps", "gives_up"), "never_moves"),
+    ("lab5_gives_up_at_once", ("few_bumps", "gives_up"), "gives_up_early"),
+    ("lab5_gives_up_at_the_wall", ("gives_up",), "gives_up_early"),
+])
+def test_no_effort_earns_nothing_on_the_behaviour_tests(name, tests, mistake):
+    """A robot that never moves has no bumps, and one that gives up at once (or at the first
+    wall it sees) "gives up": neither is paid — few bumps count on runs with real progress,
+    giving up only after going round the goal."""
+    report = run_checks(_lab_on("wall", tests), MISTAKES / f"{name}.py")
+    for test in tests:
+        result = report.result(test)
+        assert result.score == 0 and result.mistakes == (mistake,), result.feedback
+        assert result.hint == obstacles.MISTAKES[mistake]
+    if "few_bumps" in tests:
+        assert "no real progress" in report.result("few_bumps").feedback
+    if name != "lab5_never_moves":
+        assert "without going round the goal first" in report.result("gives_up").feedback
+    else:
+        assert "did not give up" in report.result("gives_up").feedback
 
 
 def test_gave_up_is_read_through_the_submission():

@@ -10,6 +10,13 @@ data only, as every check does): with the bump flag set and nothing in sight, do
 forward? And does it answer the same situation the same way when the whole scene is turned by a
 quarter turn? A controller that reads its ranges in the robot frame must; one that adds its
 heading to the sensor bearings (or forgets to) does not.
+
+Effort before credit (as the closed-loop rubric of labs 3 and 4, :mod:`.rubric`): ``few_bumps``
+pays only on runs with real progress (the robot reached the goal or ended at least half-way
+closer to it than it started), ``path_length`` only on runs that reached the goal, and giving up
+on the sealed goal counts only once the robot has gone round it: seen from the goal, the robot's
+bearing must have swept at least :data:`GIVE_UP_SWEEP` (three quarters of a turn) before
+``gave_up`` was set. A robot that never moves, or gives up at once, scores 0 on every test.
 """
 
 from __future__ import annotations
@@ -21,17 +28,22 @@ import numpy as np
 
 from ..kinematics import forward_kinematics
 from ..robots import Robot
+from .rubric import made_progress
 from ..trajectory import Trajectory
 from ..world import World
 
 __all__ = [
-    "MISTAKES", "OSCILLATION_RATE", "RETRACED_SHARE", "SCRAPE_SHARE", "bump_episodes", "describe", "diagnose",
+    "GIVE_UP_SWEEP", "MISTAKES", "OSCILLATION_RATE", "RETRACED_SHARE", "SCRAPE_SHARE", "bump_episodes", "describe", "diagnose",
     "probe_ignores_bump", "probe_wrong_frame", "probes", "evaluate", "SUMMARIES", "retraced_share", "scrape_share",
-    "turn_reversals_per_second",
+    "swept_angle", "turn_reversals_per_second",
 ]
 
 #: The classic mistakes of lab 5, by name: the hint a student gets when one is recognised.
 MISTAKES: dict[str, str] = {
+    "never_moves": ("the robot never moved: step returned wheel speeds that leave it where it started — drive "
+                    "towards the goal (ẋ and θ̇ through inverse_kinematics) and go round what is in the way (Bug2)"),
+    "gives_up_early": ("the robot gave up before it had gone round the obstacle: set self.gave_up = True only when "
+                       "you are back at the hit point after following the obstacle all the way round (Bug2)"),
     "ignores_bump": ("the robot drove on with the bump flag set: obs['bumped'] means the chassis touched something "
                      "the range sensors missed (a thin peg slips between the IR beams) — back off and go round it"),
     "wrong_frame": ("your controller answers the same scene differently when the robot faces another way: the ranges "
@@ -53,6 +65,9 @@ MISTAKES: dict[str, str] = {
 OSCILLATION_RATE = 1.5  # [1/s] commanded turn reversals above this per second: swinging to and fro
 RETRACED_SHARE = 0.3  # share of the driving over ground covered before: going round in loops
 SCRAPE_SHARE = 0.2  # share of the run with the footprint within 0.2 radii of an obstacle: scraping along it
+GIVE_UP_SWEEP = 1.5 * math.pi  # [rad] how far round the goal the robot must have gone before giving up counts
+MOVED_DISTANCE = 0.25  # × the robot's radius: a run that drove less than this (and hardly turned) never moved
+MOVED_TURN = 0.5  # [rad] of turning, summed over the run
 
 
 def bump_episodes(trajectory: Trajectory) -> int:
@@ -94,6 +109,24 @@ def retraced_share(trajectory: Trajectory, robot: Robot) -> float:
         if earlier.any():
             back[i] = bool((np.hypot(*(xy[earlier] - xy[i]).T) < radius).any())
     return float(steps[back[1:]].sum() / along[-1])
+
+
+def swept_angle(trajectory: Trajectory, goal) -> float:
+    """How far round the goal the robot went [rad]: the extent of its bearing seen from the goal,
+    unwrapped along the run (2π: all the way round; 0 for a robot that never moved)."""
+    xy = np.asarray(trajectory.pose, dtype=float)[:, :2]
+    if len(xy) < 2:
+        return 0.0
+    bearing = np.unwrap(np.arctan2(xy[:, 1] - goal.y, xy[:, 0] - goal.x))
+    return float(bearing.max() - bearing.min())
+
+
+def never_moved(trajectory: Trajectory, robot: Robot) -> bool:
+    """The robot stayed where it started: it drove less than a quarter of its radius and turned
+    less than half a radian in all."""
+    theta = np.asarray(trajectory.pose, dtype=float)[:, 2]
+    turned = float(np.abs(np.diff(np.unwrap(theta))).sum()) if len(theta) > 1 else 0.0
+    return trajectory.path_length < MOVED_DISTANCE * robot.radius and turned < MOVED_TURN
 
 
 # --- probes --------------------------------------------------------------------------------------
@@ -185,6 +218,8 @@ def diagnose(trajectory: Trajectory, world: World, robot: Robot, outcome: str, p
     ``probes`` holds the answers of :func:`probe_ignores_bump` and :func:`probe_wrong_frame`
     (asked once per submission); they are decisive, the trajectory measures come after.
     """
+    if never_moved(trajectory, robot):
+        return "never_moves"
     if probes.get("ignores_bump") and bump_episodes(trajectory) > 0:
         return "ignores_bump"
     if probes.get("wrong_frame"):
@@ -234,12 +269,31 @@ def _failure(run, submission) -> tuple[str, str]:
     """(hint, mistake) for a run that did not do what the test asked."""
     result = run.result
     mistake = diagnose(result.trajectory, run.course.world, run.course.robot, result.outcome, probes(submission, run))
+    if mistake and mistake != "never_moves":
+        return MISTAKES[mistake], mistake
+    if run.gave_up_at is not None and (mistake or swept_angle(result.trajectory, run.course.goal) < GIVE_UP_SWEEP):
+        return MISTAKES["gives_up_early"], "gives_up_early"  # gave up before going round: that ended the run
     if mistake:
         return MISTAKES[mistake], mistake
     if run.gave_up_at is not None:
         return ("the robot gave up on a goal it could have reached: give up only when you are back at the hit point "
                 "after going all the way round the obstacle"), ""
     return "watch the run step by step (sandbox lab run 5 … --step) to see where it goes wrong", ""
+
+
+def _start_distance(run) -> float:
+    start, goal = run.course.start, run.course.goal
+    return math.hypot(goal.x - start.x, goal.y - start.y)
+
+
+def _progressed(run) -> bool:
+    """Real progress, as the rubric of labs 3 and 4 has it: reached, or ended at least half-way closer."""
+    return made_progress(_start_distance(run), run.result.final_rho, run.result.reached)
+
+
+def _no_progress_text(run) -> str:
+    return (f"no credit: the robot made no real progress (it ended {run.result.final_rho * 1000:.0f} mm from the "
+            f"goal, having started {_start_distance(run) * 1000:.0f} mm away; at least half-way closer counts)")
 
 
 def evaluate(spec, run, submission, signatures=None) -> tuple[bool, str, str | None, str]:
@@ -257,6 +311,9 @@ def evaluate(spec, run, submission, signatures=None) -> tuple[bool, str, str | N
         hint, mistake = (None, "") if ok else _failure(run, submission)
         return ok, f"{label}: {result.message}", hint, mistake
     if spec.check == "bumps":
+        if not _progressed(run):
+            hint, mistake = _failure(run, submission)
+            return False, f"{label}: {_no_progress_text(run)}", hint, mistake
         count = bump_episodes(trajectory)
         ok = count <= spec.max_bumps
         text = f"{label}: {count} bump episode(s) (allowed {spec.max_bumps})"
@@ -279,7 +336,13 @@ def evaluate(spec, run, submission, signatures=None) -> tuple[bool, str, str | N
     if spec.check == "gives_up":
         limit = run.course_set.time_limit_for(run.course)
         if run.gave_up_at is not None:
-            return True, f"{label}: gave up at {run.gave_up_at:.1f} s (limit {limit:g} s)", None, ""
+            swept, asked = math.degrees(swept_angle(trajectory, run.course.goal)), math.degrees(GIVE_UP_SWEEP)
+            if swept >= asked:
+                return True, (f"{label}: gave up at {run.gave_up_at:.1f} s (limit {limit:g} s), after going round the "
+                              f"goal (seen from it, the robot's bearing swept {swept:.0f}°)"), None, ""
+            return False, (f"{label}: gave up at {run.gave_up_at:.1f} s without going round the goal first (seen from "
+                           f"it, the robot's bearing swept {swept:.0f}°; {asked:.0f}° counts), so it does not count"), \
+                MISTAKES["gives_up_early"], "gives_up_early"
         if result.reached:
             return False, f"{label}: reached a goal that cannot be reached?! ({result.message})", None, ""
         hint, mistake = _failure(run, submission)
@@ -292,7 +355,7 @@ def evaluate(spec, run, submission, signatures=None) -> tuple[bool, str, str | N
 
 SUMMARIES = {
     "reach": "{passed} of {n} runs reached the goal",
-    "bumps": "{passed} of {n} runs with few bump episodes",
+    "bumps": "{passed} of {n} runs with real progress and few bump episodes",
     "path_length": "{passed} of {n} runs reached the goal on a path close to the shortest",
-    "gives_up": "{passed} of {n} runs gave up on the unreachable goal in time",
+    "gives_up": "{passed} of {n} runs went round the unreachable goal and gave up on it in time",
 }
