@@ -21,7 +21,7 @@ from ..labs import (InProcessSubmission, Lab, LabError, LabRun, fit_lab, load_la
 from . import obstacles, paths
 from .closed_loop import closed_loop_test, judged_test
 from .diagnosis import DIAGNOSED_KINDS, diagnose
-from .function_checks import FUNCTION_CHECKS, function_test
+from .function_checks import FUNCTION_CHECKS, follow_ons, function_test
 from .protocol import filename_of, load_error_of
 from .results import LabReport, TestResult
 
@@ -92,7 +92,7 @@ def run_checks(lab: Lab | int | str, submission, include_hidden: bool = False,
             evaluate, summaries = judge
             done[k] = judged_test(spec, runs_of(spec.courses), submission, lab.signatures, evaluate,
                                   summaries[spec.check])
-    return LabReport(lab, filename, tuple(done[k] for k in range(len(specs))), None, skipped)
+    return LabReport(lab, filename, follow_ons(specs, [done[k] for k in range(len(specs))]), None, skipped)
 
 
 def _diagnoses(lab: Lab, submission, cache: dict[str, list[LabRun]]):

@@ -1,14 +1,17 @@
 """Function checks: a student function against the reference (:mod:`sandbox.kinematics`) on
 seeded inputs, partial credit by the fraction correct, a wrong answer compared with the classic
-mistakes of :mod:`.mistakes`. A lab names the functions it tests; the engine knows how to check
-the functions registered here (:data:`FUNCTION_CHECKS`)."""
+mistakes of :mod:`.mistakes` — or, for a function that builds on another of the student's, traced
+to that helper when the answer is right given it (:data:`.mistakes.FOLLOW_ONS`). A lab names the
+functions it tests; the engine knows how to check the functions registered here
+(:data:`FUNCTION_CHECKS`). :func:`follow_on` points an odometry drive that fails at the function
+test that already names its cause."""
 
 from __future__ import annotations
 
 import math
 from collections import Counter
-from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from dataclasses import dataclass, replace
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -19,11 +22,12 @@ from ..labs import TestSpec, robot_dict
 from ..robots import PRESETS
 from .compare import (angle_diff, call_text, close, errors_reference, fmt, integrators, play_kinematic, pose_equal,
                       three_parse, ticks_motion, update_motion, vector_equal)
-from .mistakes import MISTAKES, Mistake
+from .mistakes import FOLLOW_ONS, MISTAKES, Cause, HelperCall, Mistake
 from .protocol import CallResult, describe_failure, is_not_implemented
 from .results import TestResult
 
-__all__ = ["FUNCTION_CHECKS", "FunctionCheck", "failure_hint", "function_test", "signature", "text_hint"]
+__all__ = ["FUNCTION_CHECKS", "FunctionCheck", "failure_hint", "follow_on", "follow_ons", "function_test", "signature",
+           "text_hint"]
 
 @dataclass(frozen=True)
 class FunctionCheck:
@@ -36,6 +40,8 @@ class FunctionCheck:
     judge: Callable[[tuple, Any], tuple[bool, str]]  # (correct, what was expected)
     mistakes: tuple[Mistake, ...] = ()
     hint: str = ""
+    #: (inputs, wrong answer, a call of the student's helpers) → the helpers that explain it (see .mistakes)
+    follows: Callable[[tuple, Any, HelperCall], tuple[Cause, ...]] | None = None
 
 
 def _rd(rng: np.random.Generator) -> tuple[float, float]:
@@ -146,7 +152,7 @@ FUNCTION_CHECKS: dict[str, FunctionCheck] = {}
 
 
 def _register(check: FunctionCheck) -> None:
-    FUNCTION_CHECKS[check.name] = check
+    FUNCTION_CHECKS[check.name] = replace(check, follows=FOLLOW_ONS.get(check.name))
 
 
 _register(FunctionCheck(
@@ -224,6 +230,53 @@ def text_hint(text: str, signature: str) -> str:
     return "fix the error above first; the rest of the checks depend on it"
 
 
+def _helper_call(submission, own: str) -> HelperCall:
+    """Calls the student's other functions (each answer asked once): None when one is missing or fails."""
+    answers: dict[tuple[str, str], Any] = {}
+
+    def call(name: str, args: tuple) -> Any:
+        key = (name, repr(args))
+        if key not in answers:
+            answers[key] = None
+            if name != own and submission.has(name):
+                result = submission.call(name, *args)
+                answers[key] = result.value if result.ok else None
+        return answers[key]
+    return call
+
+
+def _helper_mistake(cause: Cause) -> tuple[str, str]:
+    """(name, hint) of the classic mistake the helper's wrong answer shows (its own name and the
+    lecture's formula when none matches)."""
+    check = FUNCTION_CHECKS[cause.helper]
+    for mistake in check.mistakes:
+        try:
+            if mistake.matches(cause.args, cause.value):
+                return mistake.name, mistake.hint
+        except (ArithmeticError, ValueError, TypeError):
+            pass
+    return cause.helper, check.hint or signature_hint(check)
+
+
+def follow_on(result: TestResult, upstream: TestResult) -> TestResult:
+    """An odometry drive that failed, when the function it runs failed its own test: the drift
+    follows from that function, so its named mistake and hint lead here too."""
+    if result.passed or upstream.passed or not upstream.hint:
+        return result
+    lines = [result.feedback]
+    if upstream.mistakes:
+        lines.append(f"recognised mistake: {', '.join(upstream.mistakes)}, as the {upstream.name} test above finds")
+    return replace(result, feedback="\n".join(lines), mistakes=upstream.mistakes,
+                   hint=f"this drift comes from {upstream.name}'s wrong answers (its test above): {upstream.hint}")
+
+
+def follow_ons(specs, results: Sequence[TestResult]) -> tuple[TestResult, ...]:
+    """Every odometry test's result, led by its function's own test where that failed (:func:`follow_on`)."""
+    tests = {spec.function: result for spec, result in zip(specs, results) if spec.check == "function"}
+    return tuple(follow_on(result, tests[spec.function]) if spec.check == "odometry" and spec.function in tests
+                 else result for spec, result in zip(specs, results))
+
+
 def function_test(spec: TestSpec, submission, filename: str) -> TestResult:
     check = FUNCTION_CHECKS[spec.function]
     base = dict(name=spec.name, check=spec.check, max_score=spec.points, hidden=spec.hidden,
@@ -236,6 +289,9 @@ def function_test(spec: TestSpec, submission, filename: str) -> TestResult:
                           hint=failure_hint(check.name, result, filename), cases=len(cases), **base)
     passed, first_failure, first_error, first_hint = 0, None, None, None
     mistakes: Counter[str] = Counter()
+    helper_hints: dict[str, str] = {}  # mistakes found in a helper: their hints …
+    labels: dict[str, str] = {}  # … and how the feedback names them
+    helper = _helper_call(submission, check.name)
     for args in cases:
         result = submission.call(check.name, *args)
         if not result.ok:
@@ -251,6 +307,14 @@ def function_test(spec: TestSpec, submission, filename: str) -> TestResult:
             continue
         if first_failure is None:
             first_failure = f"{call_text(check.name, args)} returned {fmt(result.value)}; {expected}"
+        causes = check.follows(args, result.value, helper) if check.follows else ()
+        for cause in causes:  # right given the student's own helper: the helper is the mistake
+            name, hint = _helper_mistake(cause)
+            mistakes[name] += 1
+            helper_hints[name] = f"your {cause.helper} is wrong here and {check.name} builds on it (see the {cause.helper} test): {hint}"
+            labels[name] = f"{name} in your {cause.helper}" if name != cause.helper else f"your {cause.helper}"
+        if causes:
+            continue
         for mistake in check.mistakes:
             try:
                 if mistake.matches(args, result.value):
@@ -263,12 +327,12 @@ def function_test(spec: TestSpec, submission, filename: str) -> TestResult:
     for text in (first_error, first_failure):
         if text:
             lines.append(text)
-    known = {m.name: m for m in check.mistakes}
+    hints = {m.name: m.hint for m in check.mistakes} | helper_hints
     top = [name for name, _ in mistakes.most_common(2)]
     if top:
-        named = ", ".join(f"{name} ({mistakes[name]} of {n - passed} wrong answers)" for name in top)
+        named = ", ".join(f"{labels.get(name, name)} ({mistakes[name]} of {n - passed} wrong answers)" for name in top)
         lines.append(f"recognised mistake: {named}")
-        hint = " — and ".join(known[name].hint for name in top)
+        hint = " — and ".join(hints[name] for name in top)
     elif first_error and not first_failure:
         hint = first_hint
     else:
