@@ -308,6 +308,8 @@ def output_file(*suffixes: str) -> Kind:
 
 
 def _output_folder(text: str) -> str:
+    if not text.strip():
+        raise _bad("a folder (it is made if missing)", text)
     if Path(text).exists() and not Path(text).is_dir():
         raise _bad("a folder (it is made if missing), not a file", text)
     return text
@@ -318,7 +320,7 @@ def _a_folder(folder: Path) -> str:
     return str(folder / "a-folder")
 
 
-OUTPUT_FOLDER = Kind("output folder", _output_folder, ("pyproject.toml",), _a_folder)
+OUTPUT_FOLDER = Kind("output folder", _output_folder, ("pyproject.toml", ""), _a_folder)
 
 
 def input_file(*suffixes: str, what: str = "") -> Kind:
@@ -356,13 +358,13 @@ INPUT_FOLDER = Kind("input folder", _input_folder, ("no-such-folder", "pyproject
 
 def _submission(text: str) -> str:
     path = Path(text)
-    if path.is_file() and path.suffix.lower() not in (".py", ".zip"):
+    if not text.strip() or path.is_file() and path.suffix.lower() not in (".py", ".zip"):
         raise _bad("a submission (a .py file or a folder), or with --make-autograder the bundle's OUT.zip", text)
     return text  # a missing submission is the grader's to report: with --gradescope it still writes results
 
 
 #: ``sandbox grade``'s second positional: a submission, or the bundle to write with --make-autograder.
-SUBMISSION = Kind("submission", _submission, ("pyproject.toml", "README.md"), _a_folder)
+SUBMISSION = Kind("submission", _submission, ("pyproject.toml", "README.md", ""), _a_folder)
 
 
 def _scheduler(text: str) -> str:

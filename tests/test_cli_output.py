@@ -187,3 +187,16 @@ def test_options_that_would_do_nothing_or_the_wrong_thing_are_refused(argv, word
     status, _, err = run(argv, capsys)
     assert status == 2 and words in err and len(err.strip().splitlines()) == 1, err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("held", [(), ("notes.txt",), ("_draft.py", ".hidden.py", "README.md")])
+def test_grade_batch_on_a_folder_with_nothing_to_grade_says_so_in_one_line(held, tmp_path, capsys):
+    folder = tmp_path / "class"
+    folder.mkdir()
+    for name in held:
+        (folder / name).write_text("x = 1\n")
+    status, out, err = run(["grade-batch", "1", folder, "--out", tmp_path / "book", "--no-figures"], capsys)
+    assert status == 2 and not out and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert str(folder) in err and "expected one .py file or sub-folder per submission" in err, err
+    assert ("it is empty" in err) == (not held) and all(name in err for name in held), err
+    assert not (tmp_path / "book").exists()  # refused before anything is written

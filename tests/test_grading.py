@@ -474,6 +474,8 @@ def test_all_figures_draws_every_failed_run_once(tmp_path, no_scaling_tiny):
     for t in record["tests"]:
         assert len(t["figures"]) == (0 if t["passed"] else t["cases"] - t["cases_passed"])  # one per failed run
         assert all("figure" in r for r in t["runs"] if not r["passed"])
+        # each file is numbered as its run is counted in the set, from 0 (as "empty #0" is)
+        assert all(Path(r["figure"]).name == f"poses-{i}.png" for i, r in enumerate(t["runs"]) if not r["passed"])
     figures = _figures_of(record, text_report(record), tmp_path / "figures" / "lab3_no_scaling")
     # a run that failed two tests is drawn once, and listed in both
     assert len(figures) == len(tests["wheel_limit"]["figures"]) == 3

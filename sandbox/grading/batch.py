@@ -33,11 +33,11 @@ from .grade import FIGURE_POLICIES, GradingError, grade_submission, submission_d
 from .class_report import ClassReport, write_class_report
 from .isolation import SandboxError, boundary_for
 from .report import text_report, write_atomic, write_json
-from .safe_text import clean_data, csv_cell
+from .safe_text import clean_data, csv_cell, safe_name
 from .staging import clean_stale
 
 __all__ = [
-    "BatchResult", "Job", "already_graded", "find_submissions", "grade_batch", "grade_job",
+    "BatchResult", "Job", "already_graded", "find_submissions", "grade_batch", "grade_job", "nothing_to_grade",
     "lab_digest", "plan_jobs", "remove_stale_temporaries", "save_record", "write_gradebook",
 ]
 
@@ -68,6 +68,15 @@ def find_submissions(folder: Path) -> list[Path]:
         raise GradingError(f"{folder}: submissions: expected a folder of .py files or sub-folders")
     return sorted(p for p in folder.iterdir()
                   if not p.name.startswith((".", "_")) and (p.is_dir() or p.suffix == ".py"))
+
+
+def nothing_to_grade(folder: Path) -> str:
+    """The one line for a submissions folder without a submission in it: what it holds instead."""
+    others = sorted(safe_name(p.name) for p in folder.iterdir())  # names from the class: shown clean
+    held = "it is empty" if not others else (f"it holds only {', '.join(others[:3])}"
+                                            f"{f' and {len(others) - 3} more' if len(others) > 3 else ''}")
+    return (f"{folder}: submissions: expected one .py file or sub-folder per submission (names not starting with "
+            f"'.' or '_'), found none ({held})")
 
 
 def lab_digest(lab, hidden_dir: str | Path | None) -> str:
@@ -216,11 +225,14 @@ def grade_batch(lab, folder: str | Path, out: str | Path, jobs: int = 2, hidden_
         boundary_for(isolation, trusted=trusted)
     except SandboxError as exc:
         raise GradingError(f"--isolation {isolation}: {exc}") from None
+    submissions = find_submissions(Path(folder))
+    if not submissions:  # refused before anything is written
+        raise GradingError(nothing_to_grade(Path(folder)))
     out = Path(out)
     remove_stale_temporaries(out)
     clean_stale()  # staging folders of a batch that was killed with its reapers
     secret = batch_secret(out)
-    all_jobs = plan_jobs(lab, find_submissions(Path(folder)), hidden_dir)
+    all_jobs = plan_jobs(lab, submissions, hidden_dir)
     todo = [job for job in all_jobs if not already_graded(out, job, secret)]
     previous = previous_scores(out, todo)
     spec_digest = lab_digest(lab, hidden_dir)

@@ -171,8 +171,10 @@ def register(add) -> None:
     p.add_argument("--robot", type=kinds.ROBOT, metavar="NAME",
                    help="grade every course with this robot, the course fitted to it (scaled up, more time)")
     _isolation_options(p, isolation_help)
-    p.add_argument("--figures", type=kinds.OUTPUT_FOLDER,
-                   help=f"folder for figures of failed runs (default: {FIGURES_DIR}/SUBMISSION)")
+    p.add_argument("--figures", type=kinds.OUTPUT_FOLDER, metavar="DIR",
+                   help=f"folder for figures of failed runs: they go into DIR/SUBMISSION/, one "
+                        f"<course set>-<run>.png and .html per run, the run counted from 0 as in its label "
+                        f"(default: {FIGURES_DIR})")
     p.add_argument("--no-figures", action="store_true", help="draw no figures of failed runs")
     p.add_argument("--all-figures", action="store_true",
                    help="a figure of every failed run (default: the worst failed run of each failed test)")
@@ -184,7 +186,7 @@ def register(add) -> None:
     p.add_argument("lab", type=kinds.LAB, help="lab number, folder name or path (`sandbox lab list`)")
     p.add_argument("folder", type=kinds.INPUT_FOLDER, help="one .py file or sub-folder per submission")
     p.add_argument("--out", type=kinds.OUTPUT_FOLDER, default="renders/gradebook",
-                   help="folder for gradebook.csv, reports/ and figures/ (default: %(default)s)")
+                   help="folder for gradebook.csv, reports/ and figures/SUBMISSION/ (default: %(default)s)")
     p.add_argument("--jobs", type=kinds.whole(1, 256), default=2,
                    help="submissions graded at the same time (default: %(default)s)")
     p.add_argument("--hidden", type=kinds.INPUT_FOLDER,

@@ -149,7 +149,7 @@ def plan_figures(report, record: dict, folder: Path, policy: str = "worst", vide
     """Name the figures of failed runs in ``record`` (each failed test lists its own, and the run's
     own record points at them) and return what to draw. ``policy``: "worst" — the worst failed run
     of each failed test; "all" — every failed run; "none". A run is drawn once, however many tests
-    chose it (``<course set>-<run>.png``, ``.html``, and ``.mp4`` with ``videos``)."""
+    chose it (``<course set>-<run>.png``, the run counted from 0; ``.html``, and ``.mp4`` with ``videos``)."""
     if policy not in FIGURE_POLICIES:
         raise GradingError(f"figures: expected one of {', '.join(FIGURE_POLICIES)}, got {policy!r}")
     jobs: dict[tuple[str, int], FigureJob] = {}
@@ -162,7 +162,8 @@ def plan_figures(report, record: dict, folder: Path, policy: str = "worst", vide
             run = test.runs[i]
             key = (run.course_set.name, i)  # a test's runs are its course set's, in order
             if key not in jobs:
-                jobs[key] = FigureJob(run, folder / f"{_safe_name(key[0])}-{key[1] + 1}", [])
+                # numbered from 0 by the run's place in its set, as the random runs' labels are ("empty #2")
+                jobs[key] = FigureJob(run, folder / f"{_safe_name(key[0])}-{key[1]}", [])
             jobs[key].entries.append(entry)
             stem = jobs[key].stem
             entry["figures"].append(str(stem.with_suffix(".png")))
