@@ -231,16 +231,21 @@ def text_hint(text: str, signature: str) -> str:
 
 
 def _helper_call(submission, own: str) -> HelperCall:
-    """Calls the student's other functions (each answer asked once): None when one is missing or fails."""
+    """Calls the student's other functions (each answer asked once): None when one is missing or
+    fails. A helper that hangs or brings its process down is not asked again: its own test says so,
+    and the grader's time is the lab's budget."""
     answers: dict[tuple[str, str], Any] = {}
+    broken: set[str] = set()
 
     def call(name: str, args: tuple) -> Any:
         key = (name, repr(args))
         if key not in answers:
             answers[key] = None
-            if name != own and submission.has(name):
+            if name != own and name not in broken and submission.has(name):
                 result = submission.call(name, *args)
                 answers[key] = result.value if result.ok else None
+                if result.kind in ("timeout", "crashed", "memory", "output_limit"):
+                    broken.add(name)
         return answers[key]
     return call
 
@@ -288,9 +293,9 @@ def function_test(spec: TestSpec, submission, filename: str) -> TestResult:
         return TestResult(score=0.0, passed=False, feedback=describe_failure(check.name, result, filename),
                           hint=failure_hint(check.name, result, filename), cases=len(cases), **base)
     passed, first_failure, first_error, first_hint = 0, None, None, None
-    mistakes: Counter[str] = Counter()
-    helper_hints: dict[str, str] = {}  # mistakes found in a helper: their hints …
-    labels: dict[str, str] = {}  # … and how the feedback names them
+    mistakes: Counter[tuple[str, str]] = Counter()  # (mistake, the helper it is in; "" for this function)
+    hints = {(m.name, ""): m.hint for m in check.mistakes}
+    labels: dict[tuple[str, str], str] = {}  # how the feedback names a mistake in a helper
     helper = _helper_call(submission, check.name)
     for args in cases:
         result = submission.call(check.name, *args)
@@ -310,15 +315,17 @@ def function_test(spec: TestSpec, submission, filename: str) -> TestResult:
         causes = check.follows(args, result.value, helper) if check.follows else ()
         for cause in causes:  # right given the student's own helper: the helper is the mistake
             name, hint = _helper_mistake(cause)
-            mistakes[name] += 1
-            helper_hints[name] = f"your {cause.helper} is wrong here and {check.name} builds on it (see the {cause.helper} test): {hint}"
-            labels[name] = f"{name} in your {cause.helper}" if name != cause.helper else f"your {cause.helper}"
+            key = (name, cause.helper)
+            mistakes[key] += 1
+            hints[key] = (f"your {cause.helper} is wrong here and {check.name} builds on it (see the {cause.helper} "
+                          f"test): {hint}")
+            labels[key] = f"{name} in your {cause.helper}" if name != cause.helper else f"your {cause.helper}"
         if causes:
             continue
         for mistake in check.mistakes:
             try:
                 if mistake.matches(args, result.value):
-                    mistakes[mistake.name] += 1
+                    mistakes[(mistake.name, "")] += 1
             except (ArithmeticError, ValueError, TypeError):
                 pass
     n = len(cases)
@@ -327,15 +334,14 @@ def function_test(spec: TestSpec, submission, filename: str) -> TestResult:
     for text in (first_error, first_failure):
         if text:
             lines.append(text)
-    hints = {m.name: m.hint for m in check.mistakes} | helper_hints
-    top = [name for name, _ in mistakes.most_common(2)]
+    top = [key for key, _ in mistakes.most_common(2)]
     if top:
-        named = ", ".join(f"{labels.get(name, name)} ({mistakes[name]} of {n - passed} wrong answers)" for name in top)
+        named = ", ".join(f"{labels.get(key, key[0])} ({mistakes[key]} of {n - passed} wrong answers)" for key in top)
         lines.append(f"recognised mistake: {named}")
-        hint = " — and ".join(hints[name] for name in top)
+        hint = " — and ".join(hints[key] for key in top)
     elif first_error and not first_failure:
         hint = first_hint
     else:
         hint = check.hint or signature_hint(check)
     return TestResult(score=score, passed=passed == n, feedback="\n".join(lines), hint=hint, cases=n,
-                      cases_passed=passed, mistakes=tuple(top), **base)
+                      cases_passed=passed, mistakes=tuple(key[0] for key in top), **base)
