@@ -165,6 +165,19 @@ def test_a_report_has_one_short_isolation_line():
     assert line.strip() == "isolation: bubblewrap 0.8.0" and detail in text_report(record, verbose=True)
 
 
+def test_a_file_that_does_not_load_is_explained_once_not_under_every_test():
+    from sandbox.grading.report import text_report
+
+    why = "solution.py could not be compiled: SyntaxError: expected ':' (solution.py, line 5)"
+    tests = [{"name": name, "score": 0.0, "max_score": 10, "passed": False, "feedback": why,
+              "hint": "fix this first: the file must import without errors"} for name in ("a", "b", "c")]
+    record = {"lab": 3, "title": "Feedback", "submission": "ada", "load_error": why, "tests": tests,
+              "score": 0, "max_score": 30}
+    text = text_report(record)
+    assert text.count("SyntaxError") == 1 and text.count("fix this first") == 1
+    assert [line.split()[:2] for line in text.splitlines() if "/ 10" in line] == [["FAIL", n] for n in "abc"]
+
+
 def test_report_files_follow_the_umask(tmp_path):
     from sandbox.grading.report import write_atomic
 

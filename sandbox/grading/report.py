@@ -63,6 +63,7 @@ def _header_notes(record: dict, verbose: bool = False) -> list[str]:
         notes.append(f"isolation: {record['isolation'] if verbose else record['isolation'].split(' (')[0]}")
     if record.get("load_error"):
         notes.append(f"cannot load the submission: {record['load_error']}")
+        notes.append("fix this first: the file must import without errors (no test could run)")
     if record.get("error"):
         notes.append(f"grading failed: {record['error']}")
     return notes
@@ -80,6 +81,8 @@ def text_report(record: dict, verbose: bool = False) -> str:
         mark = "PASS" if t["passed"] else "FAIL"
         hidden = " (hidden)" if t.get("hidden") else ""
         lines.append(f"  {mark}  {t['name']:<{width}} {t['score']:5.1f} / {t['max_score']:<4g}{hidden}")
+        if record.get("load_error") and t.get("feedback") == record["load_error"]:
+            continue  # said once above
         for line in (t.get("feedback") or "").splitlines():
             lines.append(f"        {line}")
         if t.get("hint") and not t["passed"]:
