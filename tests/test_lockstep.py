@@ -139,3 +139,20 @@ def test_a_call_that_waits_is_stopped_by_the_wall_clock(stepper):
         slept, = _batch(sub, ["sleep"])
         assert slept.kind == "timeout" and "did not return within" in slept.error
         assert not sub.alive
+
+
+@pytest.mark.parametrize("body, ok", [
+    ("import time\ntime.sleep(0.6)\n", True),  # waits: held to WAIT_FACTOR × the limit in wall time
+    ("while True:\n    pass\n", False),  # computes: held to the limit in CPU time
+])
+def test_the_import_is_held_to_cpu_time(tmp_path, body, ok):
+    path = tmp_path / "slow_import.py"
+    path.write_text(body + "def f():\n    return 1\n")
+    limits = replace(LIMITS, call_wall_s=0.4, import_wall_s=None)
+    with IsolatedSubmission(path, limits, MODE) as sub:
+        imp = sub.import_result
+        if ok:
+            assert imp.ok and sub.call("f").value == 1
+        else:
+            assert imp.kind == "timeout"
+            assert imp.error == "slow_import.py did not finish importing within 0.4 s of CPU time"

@@ -780,7 +780,12 @@ class _Runner:
             sys.modules[name] = module
         except BaseException as e:
             return self.error_reply(e)
+        limit = float(req.get("cpu_limit") or 0.0)
+        if limit > 0:
+            _setitimer(_ITIMER_PROF, limit)  # over it: _cpu_over ends the process
         reply, _ = self.run_student(spec.loader.exec_module, (module,))
+        if limit > 0:
+            _setitimer(_ITIMER_PROF, 0)
         if reply is not None:
             return reply
         self.module = module
@@ -996,7 +1001,7 @@ def main():
 
 
 _BOOTSTRAP_BROKEN = 70  # exit status: the bootstrap itself failed
-_CPU_OVER = 71  # exit status: a call of a "methods" request ran over its CPU time
+_CPU_OVER = 71  # exit status: the import or a call of a "methods" request ran over its CPU time
 
 
 _BATCH = None  # (connection, request id, replies so far) while a "methods" request runs

@@ -19,7 +19,7 @@ from typing import Any
 
 from .boundary import SandboxError, choose_launcher
 from .launcher import Launcher, child_env
-from .limits import Limits, secs
+from .limits import WAIT_FACTOR, Limits, secs
 from .proctable import descendants, proc_table
 from .protocol import CallResult
 from .replies import one_line
@@ -75,7 +75,7 @@ class ChildProcess:
             self._terminate()
             raise SandboxError(f"the sandbox did not start ({started.error})"
                                + (f": {one_line(tail[-500:], 500)}" if tail else ""))
-        r = self._request({"op": "import"}, label=label, timeout=self.limits.import_timeout_s,
+        r = self._request(self._import_request(), label=label, timeout=WAIT_FACTOR * self.limits.import_timeout_s,
                           missing_name="", count=False, is_import=True)
         self._startup_s = time.monotonic() - t0
         if r.ok:
@@ -191,13 +191,18 @@ class ChildProcess:
         if isinstance(started, CallResult):
             self._terminate()
             raise SandboxError(f"the sandbox did not restart ({started.error})")
-        r = self._request({"op": "import"}, label=f"importing {self._main}",
-                          timeout=self.limits.import_timeout_s, missing_name="", count=False, is_import=True)
+        r = self._request(self._import_request(), label=f"importing {self._main}",
+                          timeout=WAIT_FACTOR * self.limits.import_timeout_s, missing_name="", count=False, is_import=True)
         if not r.ok and self._proc is not None:
             self._stop(r)
         return r
 
     # ------------------------------------------------------------------ stopping
+
+    def _import_request(self) -> dict:
+        """The import, held to ``limits.import_timeout_s`` of CPU time (a busy machine cannot fail
+        it); one that waits instead is stopped after WAIT_FACTOR times that in wall time."""
+        return {"op": "import", "cpu_limit": self.limits.import_timeout_s}
 
     def _stop(self, reason: CallResult) -> None:
         """Kill the child after a timeout, crash or violation; remember why."""

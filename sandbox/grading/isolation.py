@@ -40,7 +40,7 @@ from typing import Any, Literal, Sequence
 from .boundary import ISOLATIONS, SandboxError, boundary_for, choose_launcher
 from .bwrap import bwrap_status
 from .child_process import ChildProcess
-from .limits import Limits, Stats, mib, secs
+from .limits import WAIT_FACTOR, Limits, Stats, mib, secs
 from .protocol import CALL_KINDS, CallResult
 from .replies import death_result, reply_result
 from .runtime import RuntimeError_, runtime, under
@@ -57,10 +57,6 @@ KINDS = CALL_KINDS
 """Every value :attr:`CallResult.kind` can take."""
 
 Isolation = Literal["auto", "bwrap", "landlock", "rlimits"]
-
-#: A call of :meth:`IsolatedSubmission.call_methods` that waits (sleeps, blocks) instead of
-#: computing is stopped once the request has taken this many times its calls' CPU limits.
-WAIT_FACTOR = 4.0
 
 _PACKAGE_DIR = Path(__file__).resolve().parent.parent  # the grader's own package
 

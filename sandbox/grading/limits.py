@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Limits", "Stats", "secs", "mib"]
+__all__ = ["WAIT_FACTOR", "Limits", "Stats", "secs", "mib"]
 
 
 def secs(t: float) -> str:
@@ -21,13 +21,19 @@ def mib(n: int) -> str:
     return f"{n / 1024:g} KiB"
 
 
+#: What is held to CPU time (the import, a lockstep batch's calls) but waits instead (sleeps,
+#: blocks) is stopped once it has taken this many times its CPU limit in wall time.
+WAIT_FACTOR = 4.0
+
+
 @dataclass(frozen=True)
 class Limits:
     """Resource limits of one submission.  Units are in the field names."""
 
     call_wall_s: float = 1.0
-    """Wall time of one call [s]; also of the import unless ``import_wall_s`` is set. The calls of
-    a lockstep batch (``IsolatedSubmission.call_methods``) are held to this much CPU time each."""
+    """Wall time of one call [s]; also of the import unless ``import_wall_s`` is set. The import
+    and the calls of a lockstep batch (``IsolatedSubmission.call_methods``) are held to this much
+    CPU time instead (a busy machine cannot fail them), and WAIT_FACTOR times it in wall time."""
     import_wall_s: float | None = None
     """Wall time of the module import [s]; ``None``: the same as ``call_wall_s``."""
     total_wall_s: float = 60.0

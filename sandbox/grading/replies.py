@@ -121,8 +121,12 @@ def death_result(rc: int | None, signal_of: Callable[[int], int | None], label: 
             extra = f" (it wrote a file larger than {mib(limits.file_bytes)})"
         desc = f"killed by {signal_name(sig)}{extra}"
     elif rc == CPU_OVER:
-        return CallResult(False, None, f"{label} did not return within {secs(limits.call_wall_s)} of CPU time",
-                          "timeout", None, tail, label)
+        if is_import:
+            text = (f"{label[len('importing '):]} did not finish importing within {secs(limits.import_timeout_s)} "
+                    "of CPU time")
+        else:
+            text = f"{label} did not return within {secs(limits.call_wall_s)} of CPU time"
+        return CallResult(False, None, text, "timeout", None, tail, label)
     elif rc == BOOTSTRAP_BROKEN:
         desc = (f"exit status {rc}: the grader's bootstrap in the submission's process failed, "
                 "most likely because the submission changed the Python runtime it shares")
