@@ -7,6 +7,7 @@ pre-configured graphics contexts ("pens"), under the same clip rectangle as the 
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Sequence
 
 import numpy as np
@@ -57,11 +58,14 @@ def polygon_codes(n: int) -> np.ndarray:
     return np.array([Path.MOVETO] + [Path.LINETO] * (n - 1) + [Path.CLOSEPOLY], dtype=np.uint8)
 
 
+@functools.lru_cache(maxsize=64)
 def segment_codes(pairs: int) -> np.ndarray:
-    """Path codes of ``pairs`` separate line segments."""
+    """Path codes of ``pairs`` separate line segments (cached, read-only: a frame's crosses ask each time)."""
     from matplotlib.path import Path
 
-    return np.tile(np.array([Path.MOVETO, Path.LINETO], dtype=np.uint8), pairs)
+    codes = np.tile(np.array([Path.MOVETO, Path.LINETO], dtype=np.uint8), pairs)
+    codes.flags.writeable = False
+    return codes
 
 
 def closed(vertices: np.ndarray) -> np.ndarray:
