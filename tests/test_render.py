@@ -425,6 +425,37 @@ def test_plan_figure(tmp_path, cluttered):
         assert im.size[0] > 300 and im.size[1] > 300
 
 
+def test_plan_figure_shows_each_footprint_and_the_ticks_in_view(tmp_path, cluttered):
+    """The footprints are one collection (not a patch each) and only the ticks in view are made:
+    the figure still shows a tinted footprint at every waypoint and the same tick labels."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.ticker import AutoLocator
+    from PIL import Image
+
+    from sandbox.render.frame import COLORS
+    from sandbox.render.plan import plan_figure
+
+    waypoints = (Pose(0.3, 0.9, math.nan), Pose(1.2, 1.1, math.nan), Pose(1.85, 1.85, 0.78))
+    result = SimpleNamespace(path=np.array([[0.15, 0.15]] + [w[:2] for w in waypoints]), waypoints=waypoints,
+                             solved=True, planner="RRTConnect", length=2.6, message="found")
+    fig = plan_figure(cluttered, result)
+    ax = fig.axes[0]
+    (footprints,) = [c for c in ax.collections if isinstance(c, PatchCollection)]
+    boxes = np.array([[p.vertices.min(axis=0), p.vertices.max(axis=0)] for p in footprints.get_paths()])
+    assert np.allclose(boxes.mean(axis=1), [w[:2] for w in waypoints], atol=1e-6)  # centred on each waypoint
+    assert np.allclose((boxes[:, 1] - boxes[:, 0]) / 2, cluttered.robot.radius, atol=1e-6)  # the footprint radius
+    for axis, (low, high) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        expected = [t for t in AutoLocator().tick_values(low, high) if low <= t <= high]
+        assert list(axis.get_majorticklocs()) == pytest.approx(expected)
+    fig.savefig(tmp_path / "plan.png")
+    image = np.asarray(Image.open(tmp_path / "plan.png").convert("RGB")).astype(int)
+    floor = np.array([int(COLORS["floor"][i:i + 2], 16) for i in (1, 3, 5)])
+    for w in waypoints:  # inside the footprint, off the path line and the waypoint marker: tinted, not floor
+        x, y = ax.transData.transform((w.x, w.y - 0.7 * cluttered.robot.radius))
+        pixel = image[image.shape[0] - int(round(y)), int(round(x))]
+        assert 3 < np.abs(pixel - floor).sum() < 80, (w, pixel)
+
+
 # --- headless and light --------------------------------------------------------------------------
 
 
