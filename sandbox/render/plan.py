@@ -5,6 +5,7 @@ and the planner's verdict. The result needs only the attributes ``path`` (N×2 [
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -34,8 +35,13 @@ def plan_figure(world: "World", plan_result: Any, *, width: float = 6.0, dpi: in
     ww, wh = world.size
     map_w = width if wh <= ww else width * ww / wh
     map_h = map_w * wh / ww
-    left, right, bottom, top = 0.75, 0.25, 0.95, 0.75  # [in]
-    fig_w, fig_h = map_w + left + right, map_h + bottom + top
+    left, right, top = 0.75, 0.25, 0.75  # [in]
+    fig_w = map_w + left + right
+    # the verdict's message under the legend, wrapped to the figure (about 0.56 em a character)
+    message = str(getattr(plan_result, "message", "") or "")[:160]
+    lines = textwrap.wrap(message, width=max(40, int((fig_w - left - 0.1) * 72 / (8 * 0.56)))) if message else []
+    bottom = 0.95 + 0.14 * max(0, len(lines) - 1)
+    fig_h = map_h + bottom + top
     fig = Figure(figsize=(fig_w, fig_h), dpi=dpi, facecolor="white")
     FigureCanvasAgg(fig)
     ax = fig.add_axes((left / fig_w, bottom / fig_h, map_w / fig_w, map_h / fig_h))
@@ -68,9 +74,8 @@ def plan_figure(world: "World", plan_result: Any, *, width: float = 6.0, dpi: in
              color=COLORS["text"] if solved else COLORS["warn"], va="center")
     fig.text(x_text, 1 - 0.55 / fig_h, f"{length_text}, {len(wp)} waypoint(s), footprint radius {radius * 1000:.0f} mm{clearance_text}",
              fontsize=8.5, color=COLORS["muted"], va="center")
-    message = str(getattr(plan_result, "message", "") or "")
-    if message:
-        fig.text(x_text, 0.12 / fig_h, message[:160], fontsize=8, color=COLORS["muted"])
+    if lines:
+        fig.text(x_text, 0.06 / fig_h, "\n".join(lines), fontsize=8, color=COLORS["muted"], va="bottom")
     handles, labels = ax.get_legend_handles_labels()
     if handles:
         ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(0.0, -0.45 / map_h), ncol=4, fontsize=7, frameon=False)
