@@ -101,6 +101,27 @@ def _reach_runs(report):
     return next(t for t in report.tests if t.check == "reach").runs
 
 
+def test_wheel_limit_pays_a_clipping_controller_but_its_feedback_names_the_clipping(reports):
+    """The test's rule is "never command beyond max_wheel_speed", which clipping keeps: full marks,
+    yet the feedback says each wheel is clipped on its own and what that does to the turn."""
+    report = reports(3, corpus(3, "lab3_clip_capped"))
+    limit = next(t for t in report.tests if t.check == "wheel_limit")
+    assert limit.score == limit.max_score and not limit.mistakes
+    assert "noted, though it costs no points here: clipping — " in limit.feedback
+    assert "φ̇_R/φ̇_L goes from" in limit.feedback
+    reference = next(t for t in reports(3, corpus(3, "reference")).tests if t.check == "wheel_limit")
+    assert "noted" not in reference.feedback
+
+
+def test_a_failed_call_is_named_once_in_the_evidence():
+    """An isolated submission's message says who raised; an in-process one starts with the exception."""
+    from sandbox.grading.diagnosis import _failure
+    isolated = "Controller.step raised ZeroDivisionError: float division by zero (atan.py, line 22)"
+    assert _failure(isolated) == isolated
+    assert _failure("ZeroDivisionError: float division by zero") == "step raised ZeroDivisionError: float division by zero"
+    assert _failure("did not return two finite numbers") == "did not return two finite numbers"
+
+
 @pytest.mark.parametrize("number, name", [(3, "lab3_never_moves"), (4, "lab4_never_moves"),
                                           (3, MISTAKES / "syntax_error.py")])
 def test_a_robot_that_does_not_move_or_a_file_that_does_not_load_scores_zero_everywhere(reports, number, name):

@@ -73,6 +73,12 @@ def three_command_hint(run: LabRun) -> str:
             "e.g. ω ≤ √(max_wheel_accel·Φ) for a wheel travel Φ, or slower commands")
 
 
+#: Mistakes a test's own rule does not cost points, though they are its subject: the feedback
+#: names them anyway. wheel_limit pays for never commanding beyond max_wheel_speed (labs/README.md,
+#: lab.toml), which a controller that clips each wheel on its own does not do; its bent turns cost
+#: points where they show, in reaching and collisions.
+NOTED = {"wheel_limit": ("clipping",)}
+
 #: The hint of a behaviour test whose runs got nowhere: the mistake is the reach test's.
 NOWHERE = "the robot got nowhere on these runs, so they earn nothing here: see the reach test first"
 NO_DIAGNOSIS = "watch the run step by step (sandbox lab run … --step, or --view) to see where it goes wrong"
@@ -198,6 +204,8 @@ def closed_loop_test(spec: TestSpec, runs: Sequence[LabRun], signatures: Mapping
     checks = {spec.check} | ({"reach"} if any(h == NOWHERE for _, _, h in failures) else set())
     named = _explaining(tuple(d for d in diagnoses if checks & set(d.explains)), failures) \
         if score < spec.points else ()
+    noted = [d for d in diagnoses if d.name in NOTED.get(spec.check, ()) and d not in named]
+    lines += [f"noted, though it costs no points here: {d.name} — {d.hint}" for d in noted]
     if named:
         lines.append("recognised mistake: " + ", ".join(d.name for d in named))
         hint = " — and ".join(d.hint for d in named[:2])

@@ -22,6 +22,7 @@ contradicts.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
@@ -105,6 +106,10 @@ _CATALOGUE: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "no_slowdown": ("the robot does not slow down near the goal",
                     "ẋ = p1·ρ falls as the goal nears: cap it far away, but let it shrink close in (with a small "
                     "floor), so the robot stops in the tolerance instead of running through it", MOTION),
+    "never_stops": ("the controller never commands zero at the goal: once there it keeps driving",
+                    "ẋ = p1·ρ and θ̇ = p2·α + p3·η are zero on the goal pose by themselves: return [0, 0] once ρ "
+                    "and |η| are inside the tolerance, and put that stop test before any minimum speed, so the robot "
+                    "comes to rest in the goal instead of driving off it", MOTION),
     "stop_radius": ("the robot stops farther from the goal than the tolerance",
                     "stop driving only inside the position tolerance (aim tighter, e.g. half of it)", MOTION),
     "alpha_eta_fight": ("α and η fight over θ̇ (problem 3)",
@@ -148,6 +153,15 @@ def _error_core(error: str) -> str:
     return core.rsplit(" (", 1)[0].strip()
 
 
+def _failure(error: str, call: str = "step") -> str:
+    """A failed call's message as one clause that names the call once: an isolated submission's
+    message says who raised ("Controller.step raised ZeroDivisionError: …"), an in-process one's
+    starts with the exception ("ZeroDivisionError: …")."""
+    if " raised " in error or not re.match(r"[A-Za-z_][\w.]*(Error|Exception|Exit|Interrupt)\b", error):
+        return error
+    return f"{call} raised {error}"
+
+
 # --- probes --------------------------------------------------------------------------------------
 
 
@@ -182,7 +196,7 @@ class Prober:
     ``kind`` is "controller" (``Class(robot, goal)``) or "waypoints" (``Class(robot, waypoints)``;
     a single-goal probe passes ``[goal]``). Each probe makes a new object, so no state carries
     over between probes; ``ticks`` > 1 repeats the same observation (a state machine may need a
-    tick to switch) and keeps the last command.
+    tick to switch) and keeps the last command; ``then``, a pose, is one more tick after those.
     """
 
     def __init__(self, submission, entry: str, kind: str, robot: Robot, dt: float = 0.05):
@@ -190,7 +204,8 @@ class Prober:
         self.limit = robot.max_wheel_speed
 
     def ask(self, pose: Sequence[float], goal: Sequence[float] | None = None, *, robot: dict | None = None,
-            waypoints: Sequence[Sequence[float | None]] | None = None, ticks: int = 1) -> Reply:
+            waypoints: Sequence[Sequence[float | None]] | None = None, ticks: int = 1,
+            then: Sequence[float] | None = None) -> Reply:
         robot = robot or probe_robot(self.robot)
         if waypoints is not None:
             target: Any = [list(w) for w in waypoints]
@@ -203,8 +218,9 @@ class Prober:
             return Reply(error=made.error or "could not be created")
         reply = Reply(error="no tick")
         try:
-            for k in range(ticks):
-                obs = {"t": k * self.dt, "dt": self.dt, "encoders": [0, 0], "pose": [float(v) for v in pose],
+            poses = [pose] * ticks + ([then] if then is not None else [])
+            for k, at in enumerate(poses):
+                obs = {"t": k * self.dt, "dt": self.dt, "encoders": [0, 0], "pose": [float(v) for v in at],
                        "bumped": False, "ir": [self.robot.ir.max_range] * len(self.robot.ir.angles), "lidar": []}
                 result = self.submission.call_method(made.value, "step", obs)
                 command = finite_numbers(result.value, 2) if result.ok else None
@@ -276,6 +292,7 @@ def _law_probes(prober: Prober, tolerance: float) -> _Answers:
     for name, start, heading in (("eta_left", 0.0, 0.4), ("eta_right", 0.0, -0.4), ("eta_wrap", 3.0, -3.0)):
         pose = (home[0], home[1], start)
         q[name] = prober.ask(pose, goal_at(0.0, 0.001, heading=heading, pose=pose), ticks=3)
+    q["at_goal"] = prober.ask(home, list(home), ticks=3)  # on the goal pose: ρ = 0, η = 0
     for distance in (0.05, 0.03, 0.02, 0.015, 0.012):
         q[f"stop_{distance:g}"] = prober.ask(home, goal_at(0.0, distance))
     bigger = probe_robot(robot, wheel_radius=2.0 * robot.wheel_radius)
@@ -330,20 +347,6 @@ def _rocking_switches(run) -> int:
     return int(np.count_nonzero(np.diff(mode))) if len(mode) else 0
 
 
-def _clipped_ticks(run) -> int:
-    """Ticks with both wheels exactly at the same limit (a straight line) while the target was ≥ 0.2 rad to the side."""
-    traj, robot = run.trajectory, run.course.robot
-    limit = robot.max_wheel_speed
-    left, right = traj.requested[:-1, 0], traj.requested[:-1, 1]
-    both = (np.abs(np.abs(left) - limit) < 1e-9) & (np.abs(left - right) < 1e-9)
-    target = traj.target[:-1]
-    pose = traj.pose[:-1]
-    ok = np.all(np.isfinite(target[:, :2]), axis=1)
-    bearing = np.arctan2(target[:, 1] - pose[:, 1], target[:, 0] - pose[:, 0]) - pose[:, 2]
-    alpha = np.abs(np.remainder(bearing + math.pi, TAU) - math.pi)
-    return int(np.count_nonzero(both & ok & (alpha > 0.2)))
-
-
 def _beyond_limit(runs) -> tuple[int, float]:
     """(runs with a wheel request beyond the limit, the largest request [rad/s])."""
     count, largest = 0, 0.0
@@ -380,7 +383,7 @@ def _sign_rules(a: _Answers, found: dict[str, str]) -> tuple[bool, bool]:
     behind_left = a.turns("behind_left")
     if left == 1 and right == -1:
         if not above.ok and "ZeroDivisionError" in (above.error or ""):
-            found["atan"] = f"with the goal straight above the robot (x_g = x_r) step raised {above.error}"
+            found["atan"] = f"with the goal straight above the robot (x_g = x_r): {_failure(above.error)}"
             a.errors["atan"] = _error_core(above.error)
         elif behind_left == -1:
             found["atan"] = ("goals ahead are fine, but with the goal behind it to the left (x_g < x_r) the "
@@ -445,18 +448,70 @@ def _pair(p: Sequence[float]) -> str:
     return f"[{p[0]:.4g}, {p[1]:.4g}]"
 
 
-def _limit_rules(a: _Answers, runs, robot: Robot, found: dict[str, str], turns_left: bool) -> None:
+#: Where the clipping probe stands the robot: (ρ [m], the goal's bearing α [rad], the goal heading η [rad]),
+#: close in with the heading far off, so θ̇ is large while ẋ = p1·ρ is still below any cap.
+CLIP_PROBES = ((0.03, 0.2, 2.0), (0.01, 0.2, 1.0), (0.03, 0.2, -1.0), (0.1, 0.5, 1.0))
+
+
+def _clip(pair: Sequence[float], limit: float) -> list[float]:
+    return [max(-limit, min(limit, v)) for v in pair]
+
+
+def _scaled(pair: Sequence[float], limit: float) -> list[float]:
+    biggest = max(abs(v) for v in pair)
+    return list(pair) if biggest <= limit else [v * limit / biggest for v in pair]
+
+
+def _clip_probe(prober: Prober, robots: Sequence[Robot]) -> str | None:
+    """Per-wheel clipping from a command whose unscaled wheels exceed the limit (problem 1).
+
+    The same question is asked with the robot's limit and with the limit raised 2× and 4×: the
+    raised limit shows the wheels the controller wants. When the real command is exactly those
+    wheels clipped one by one — and scaling both by one factor would give a different command —
+    the ratio φ̇_R/φ̇_L, and so the turn, was bent by clipping."""
+    for robot in robots:
+        limit = robot.max_wheel_speed
+        for rho, alpha, eta in CLIP_PROBES:
+            goal = _ahead(HOME, alpha, rho) + [eta]
+            got = prober.ask(HOME, goal, robot=probe_robot(robot))
+            if not got.ok or abs(max(abs(got.left), abs(got.right)) - limit) > 1e-9 * limit:
+                continue  # no wheel at the limit: nothing was cut here
+            for k in (2.0, 4.0):
+                free = prober.ask(HOME, goal, robot=probe_robot(robot, max_wheel_speed=k * limit))
+                wanted = (free.left, free.right)
+                if not free.ok or max(map(abs, wanted)) <= limit * (1 + 1e-6):
+                    continue
+                clipped, scaled = _clip(wanted, limit), _scaled(wanted, limit)
+                if (max(abs(x - y) for x, y in zip((got.left, got.right), clipped)) <= 1e-6 * limit
+                        and max(abs(x - y) for x, y in zip(clipped, scaled)) > 0.05 * limit):
+                    side = "left" if alpha > 0 else "right"
+                    turn = "left" if eta > 0 else "right"
+                    return (f"{robot.name} {rho * 100:g} cm from the goal ({abs(alpha):g} rad to its {side}, the goal "
+                            f"heading {abs(eta):g} rad to the {turn}): with the limit raised to {k * limit:.2f} rad/s "
+                            f"the controller asks for {_pair(wanted)} rad/s, at the real limit {limit:.2f} it sends "
+                            f"{_pair((got.left, got.right))}, each wheel cut on its own — φ̇_R/φ̇_L goes from "
+                            f"{_ratio(wanted)} to {_ratio((got.left, got.right))} and the turn is bent (scaling both "
+                            f"gives {_pair(scaled)})")
+    return None
+
+
+def _ratio(pair: Sequence[float]) -> str:
+    return f"{pair[1] / pair[0]:.2f}" if abs(pair[0]) > 1e-12 else "±∞"
+
+
+def _limit_rules(a: _Answers, prober: Prober, runs, robot: Robot, found: dict[str, str], turns_left: bool) -> None:
     sat = a.get("saturating")
     slow_limit = robot.max_wheel_speed / 4.0
     if (turns_left and sat.ok and abs(abs(sat.left) - slow_limit) < 1e-9 and abs(sat.left - sat.right) < 1e-9):
         found["clipping"] = (f"with wheels limited to {slow_limit:.2f} rad/s and the goal 0.4 rad to the left, both "
                              f"wheels came out at {sat.left:.2f} rad/s: a straight line, the turn lost")
-    clipped = [(run, _clipped_ticks(run)) for run in runs]
-    clipped = [(run, n) for run, n in clipped if n >= 5]
-    if clipped and "clipping" not in found:
-        run, n = max(clipped, key=lambda rn: rn[1])
-        found["clipping"] = (f"in '{run.course.label}' both wheels sat at the limit, driving straight, for "
-                             f"{n * run.trajectory.t[1]:.1f} s while the target was off to the side")
+    else:
+        # the robots of failed runs first: the evidence is best shown where it cost a run
+        failed = [run.course.robot for run in runs if not run.result.reached]
+        robots = list({r.name: r for r in failed + [robot] + [run.course.robot for run in runs]}.values())
+        clipped = _clip_probe(prober, robots)
+        if clipped:
+            found["clipping"] = clipped
     count, largest = _beyond_limit(runs)
     if count:
         found["no_scaling"] = (f"in {count} of {len(runs)} runs a wheel was commanded beyond the limit, up to "
@@ -499,6 +554,61 @@ def _speed_rules(a: _Answers, runs, failed, tolerance: float, found: dict[str, s
                                        f"'{circling[0].course.label}' circled without reaching")
 
 
+#: A command this far above zero on the goal pose is not a stop [fraction of the wheel limit].
+STOP_FRACTION = 0.01
+
+
+def _stop_rules(a: _Answers, failed, found: dict[str, str]) -> None:
+    """The controller does not command zero on the goal pose, and a run shows it driving while
+    on the goal pose (within both tolerances)."""
+    at_goal = a.get("at_goal")
+    if not at_goal.ok or max(abs(at_goal.left), abs(at_goal.right)) <= STOP_FRACTION * a.limit:
+        return
+    driven = sorted(((_driven_on_goal(run), run) for run in failed), key=lambda er: -er[0][0])
+    if not driven or driven[0][0][0] == 0:
+        return
+    (episodes, _), run = driven[0]
+    found["never_stops"] = (f"standing on the goal pose (ρ = 0, η = 0) the controller still commands "
+                            f"{_pair((at_goal.left, at_goal.right))} rad/s "
+                            f"({max(abs(at_goal.left), abs(at_goal.right)) / a.limit:.0%} of the limit); in "
+                            f"'{run.course.label}' the robot was on the goal pose (inside both tolerances) "
+                            f"{episodes} time{'s' if episodes > 1 else ''} and each time drove on instead of "
+                            f"stopping")
+
+
+def _driven_on_goal(run) -> tuple[int, float]:
+    """(how often the robot came onto the goal pose — inside the position and heading
+    tolerances — and was commanded to move there, the largest such command [fraction of the limit])."""
+    goal, traj = run.course.goal, run.trajectory
+    position, heading = run.course_set.tolerances_for(run.course)
+    on = _distance_to(run, goal.x, goal.y)[:-1] <= position
+    if math.isfinite(goal.theta):
+        on &= np.abs(np.remainder(traj.pose[:-1, 2] - goal.theta + math.pi, TAU) - math.pi) <= heading
+    wheels = np.abs(traj.requested[:-1]).max(axis=1) / run.course.robot.max_wheel_speed if len(traj) > 1 else \
+        np.zeros(0)
+    moving = on & (wheels > STOP_FRACTION)
+    starts = np.count_nonzero(np.diff(np.concatenate([[0], moving.astype(np.int8)])) == 1)
+    return int(starts), float(wheels[moving].max()) if moving.any() else 0.0
+
+
+def _opposed_steering(run) -> tuple[int, int]:
+    """Within 10 cm of the goal, on ticks where α and η point opposite ways (each beyond 0.05 rad):
+    (ticks whose θ̇ followed α, ticks whose θ̇ followed η) — the evidence that the two fight."""
+    traj = run.trajectory
+    goal = run.course.goal
+    if not math.isfinite(goal.theta):
+        return 0, 0
+    pose = traj.pose[:-1]
+    near = _distance_to(run, goal.x, goal.y)[:-1] < 0.10
+    alpha = np.remainder(np.arctan2(goal.y - pose[:, 1], goal.x - pose[:, 0]) - pose[:, 2] + math.pi, TAU) - math.pi
+    eta = np.remainder(goal.theta - pose[:, 2] + math.pi, TAU) - math.pi
+    turn = _heading_rate(run)
+    opposed = near & (np.sign(alpha) != np.sign(eta)) & (np.abs(alpha) > 0.05) & (np.abs(eta) > 0.05) \
+        & (np.abs(turn) > 1e-6)
+    return (int(np.count_nonzero(opposed & (np.sign(turn) == np.sign(alpha)))),
+            int(np.count_nonzero(opposed & (np.sign(turn) == np.sign(eta)))))
+
+
 def _fight_rules(a: _Answers, failed, found: dict[str, str], alpha_ok: bool, eta_ok: bool) -> None:
     if not (alpha_ok and eta_ok):
         return
@@ -507,13 +617,17 @@ def _fight_rules(a: _Answers, failed, found: dict[str, str], alpha_ok: bool, eta
                                     "1.2 rad to the right, the controller turns right, away from the goal: η "
                                     "outweighs α far from the goal")
         return
-    if "no_scaling" in found or "clipping" in found:
-        return  # saturated turns overshoot and rock too: problem 1 first
-    rocking = sorted(((_rocking_switches(run), run) for run in failed), key=lambda nr: -nr[0])
-    if rocking and rocking[0][0] >= 6:
-        n, run = rocking[0]
+    if {"no_scaling", "clipping", "never_stops"} & set(found):
+        return  # saturated turns rock too (problem 1 first), and so does a robot that drives off the goal
+    rocking = sorted(((_rocking_switches(run), _opposed_steering(run), run) for run in failed),
+                     key=lambda nr: -nr[0])
+    # rocking is read as a fight only where α and η pulled opposite ways and θ̇ obeyed each in turn
+    rocking = [(n, steer, run) for n, steer, run in rocking if n >= 6 and min(steer) >= 3]
+    if rocking:
+        n, (by_alpha, by_eta), run = rocking[0]
         found["alpha_eta_fight"] = (f"in '{run.course.label}' the command switched {n} times between turning on the "
-                                    f"spot and driving within 10 cm of the goal: two branches rocking")
+                                    f"spot and driving within 10 cm of the goal; where α and η pointed opposite ways "
+                                    f"θ̇ followed α on {by_alpha} ticks and η on {by_eta}: two branches rocking")
 
 
 def _never_moves(a: _Answers, runs, found: dict[str, str]) -> bool:
@@ -539,9 +653,30 @@ def _waypoint_rules(prober: Prober, runs, failed, found: dict[str, str], errors:
     goal = _ahead((w2[0], w2[1], 1.0), 0.0, 0.4) + [1.0]
     on_w1 = prober.ask((HOME[0], HOME[1], 1.0), waypoints=[w1, w2, goal], ticks=3)
     limit = prober.limit
-    if not on_w1.ok and "None" in (on_w1.error or ""):
+    # three ticks on waypoint 1, then 6 mm past it along the leg (3 mm to the right), still facing
+    # waypoint 2 (ahead) with waypoint 1 behind to the left: a machine that switched drives on
+    past = [HOME[0] + 0.006 * math.cos(1.0) + 0.003 * math.sin(1.0),
+            HOME[1] + 0.006 * math.sin(1.0) - 0.003 * math.cos(1.0), 1.0]
+    back = prober.ask((HOME[0], HOME[1], 1.0), waypoints=[w1, w2, goal], ticks=3, then=past)
+    v_max = prober.robot.wheel_radius * limit
+    turned_back = back.ok and back.x_dot < 0.1 * v_max and back.theta_dot > 1e-3
+    hovering = [(run, _hovers_at_waypoint(run)) for run in failed]
+    hovering = [(run, kt) for run, kt in hovering if kt is not None]
+    if turned_back and hovering:
+        run, (k, seconds) = hovering[0]
+        start = run.course.start
+        where = " (where it started)" if math.hypot(run.waypoints[k].x - start.x, run.waypoints[k].y - start.y) < 0.03 \
+            else ""
+        found["never_switched"] = (f"after three ticks on waypoint 1 the controller, moved 6 mm past it and facing "
+                                   f"waypoint 2, turns back to waypoint 1 instead of driving on; in "
+                                   f"'{run.course.label}' the robot stayed within 10 cm of waypoint {k + 1}{where} "
+                                   f"for the last {seconds:.1f} s and never went on to waypoint {k + 2}")
+    if "never_switched" in found:
+        pass  # turning on waypoint 1 is turning back to it, not to a heading
+    elif not on_w1.ok and "None" in (on_w1.error or ""):
         # the probe gives a pose, so a None the code trips over is a waypoint's heading
-        found["heading_demanded"] = f"given waypoints whose heading is None (pass through), step failed: {on_w1.error}"
+        found["heading_demanded"] = (f"given waypoints whose heading is None (pass through points): "
+                                     f"{_failure(on_w1.error)}")
         errors["heading_demanded"] = _error_core(on_w1.error)
     elif on_w1.ok and on_w1.at_rest(limit):
         stopped = [(run, _rests_on_waypoint(run)) for run in failed]
@@ -603,6 +738,23 @@ def _rests_on_waypoint(run) -> int | None:
     return None
 
 
+def _hovers_at_waypoint(run) -> tuple[int, float] | None:
+    """(the intermediate waypoint the run reached (within 3 cm) and then never left by more than
+    10 cm, the seconds it stayed so until the run ended), when at least 2 s."""
+    if run.result.reached or len(run.waypoints) < 2:
+        return None
+    t = run.trajectory.t
+    for k, w in enumerate(run.waypoints[:-1]):
+        distance = _distance_to(run, w.x, w.y)
+        close = np.flatnonzero(distance < 0.03)
+        if not len(close):
+            continue
+        first = int(close[0])
+        if distance[first:].max() < 0.10 and t[-1] - t[first] >= 2.0:
+            return k, float(t[-1] - t[first])
+    return None
+
+
 def _pinned_against(run) -> str | None:
     traj = run.trajectory
     if run.result.reached or not len(traj) or not traj.bumped[-5:].any():
@@ -623,15 +775,26 @@ def _pinned_against(run) -> str | None:
 
 
 def _skipped(run) -> str | None:
-    """A waypoint the robot passed no closer than 10 cm, though it went on to a later one."""
-    if not run.waypoints or len(run.waypoints) < 2:
+    """A waypoint the robot passed no closer than 10 cm, though after the waypoint before it (or
+    from the start) the robot went on: at least 25 cm closer to a later waypoint, and nearer to that one than it ever
+    came to the skipped one. (Closer by distance alone is no evidence: a robot that stays on a
+    waypoint is often nearer some later one of a winding path than the next.)"""
+    if not run.waypoints or len(run.waypoints) < 3:
         return None
-    closest = [float(_distance_to(run, w.x, w.y).min()) for w in run.waypoints]
-    for k in range(1, len(run.waypoints) - 1):
-        if closest[k] > 0.10 and min(closest[k + 1:]) < closest[k] - 0.05:
-            w = run.waypoints[k]
-            return (f"waypoint {k + 1} of {len(run.waypoints)} at ({w.x:.2f}, {w.y:.2f}): the robot passed no closer "
-                    f"than {closest[k] * 100:.0f} cm, though it went on to a later one")
+    distances = [_distance_to(run, w.x, w.y) for w in run.waypoints]
+    closest = [float(d.min()) for d in distances]
+    for k in range(len(run.waypoints) - 1):
+        if closest[k] <= 0.10:
+            continue
+        since = int(np.argmin(distances[k - 1])) if k else 0  # at the waypoint before (or the start)
+        for j in range(k + 1, len(run.waypoints)):
+            after = distances[j][since:]
+            gain = float(after[0] - after.min())
+            if gain >= 0.25 and float(after.min()) < closest[k] - 0.05:
+                w = run.waypoints[k]
+                return (f"waypoint {k + 1} of {len(run.waypoints)} at ({w.x:.2f}, {w.y:.2f}): the robot passed no "
+                        f"closer than {closest[k] * 100:.0f} cm, yet {f'after waypoint {k}' if k else 'from the start'} "
+                        f"it drove {gain * 100:.0f} cm closer to waypoint {j + 1}")
     return None
 
 
@@ -657,8 +820,9 @@ def diagnose(submission, entry: str, kind: str, robot: Robot, runs: Sequence = (
     alpha_ahead_ok, alpha_ok = _sign_rules(answers, found)
     eta_ok = _eta_rules(answers, found, tolerance, alpha_ahead_ok)
     _wrap_rules(answers, found, alpha_ok, eta_ok)
-    _limit_rules(answers, with_traj, robot, found, answers.turns("left") == 1)
+    _limit_rules(answers, prober, with_traj, robot, found, answers.turns("left") == 1)
     _speed_rules(answers, with_traj, failed, tolerance, found, alpha_ok)
+    _stop_rules(answers, failed, found)
     _fight_rules(answers, failed, found, alpha_ok, eta_ok)
     if kind == "waypoints":
         _waypoint_rules(prober, with_traj, failed, found, answers.errors)
