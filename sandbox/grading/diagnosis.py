@@ -564,10 +564,10 @@ def _stop_rules(a: _Answers, failed, found: dict[str, str]) -> None:
     at_goal = a.get("at_goal")
     if not at_goal.ok or max(abs(at_goal.left), abs(at_goal.right)) <= STOP_FRACTION * a.limit:
         return
-    driven = sorted(((_driven_on_goal(run), run) for run in failed), key=lambda er: -er[0][0])
-    if not driven or driven[0][0][0] == 0:
+    driven = sorted(((_driven_on_goal(run), run) for run in failed), key=lambda er: -er[0])
+    if not driven or driven[0][0] == 0:
         return
-    (episodes, _), run = driven[0]
+    episodes, run = driven[0]
     found["never_stops"] = (f"standing on the goal pose (ρ = 0, η = 0) the controller still commands "
                             f"{_pair((at_goal.left, at_goal.right))} rad/s "
                             f"({max(abs(at_goal.left), abs(at_goal.right)) / a.limit:.0%} of the limit); in "
@@ -576,9 +576,9 @@ def _stop_rules(a: _Answers, failed, found: dict[str, str]) -> None:
                             f"stopping")
 
 
-def _driven_on_goal(run) -> tuple[int, float]:
-    """(how often the robot came onto the goal pose — inside the position and heading
-    tolerances — and was commanded to move there, the largest such command [fraction of the limit])."""
+def _driven_on_goal(run) -> int:
+    """How often the robot came onto the goal pose (inside the position and heading tolerances)
+    and was commanded to move there (a wheel above STOP_FRACTION of the limit)."""
     goal, traj = run.course.goal, run.trajectory
     position, heading = run.course_set.tolerances_for(run.course)
     on = _distance_to(run, goal.x, goal.y)[:-1] <= position
@@ -587,8 +587,7 @@ def _driven_on_goal(run) -> tuple[int, float]:
     wheels = np.abs(traj.requested[:-1]).max(axis=1) / run.course.robot.max_wheel_speed if len(traj) > 1 else \
         np.zeros(0)
     moving = on & (wheels > STOP_FRACTION)
-    starts = np.count_nonzero(np.diff(np.concatenate([[0], moving.astype(np.int8)])) == 1)
-    return int(starts), float(wheels[moving].max()) if moving.any() else 0.0
+    return int(np.count_nonzero(np.diff(np.concatenate([[0], moving.astype(np.int8)])) == 1))
 
 
 def _opposed_steering(run) -> tuple[int, int]:
@@ -672,7 +671,7 @@ def _waypoint_rules(prober: Prober, runs, failed, found: dict[str, str], errors:
                                    f"'{run.course.label}' the robot stayed within 10 cm of waypoint {k + 1}{where} "
                                    f"for the last {seconds:.1f} s and never went on to waypoint {k + 2}")
     if "never_switched" in found:
-        pass  # turning on waypoint 1 is turning back to it, not to a heading
+        pass  # its turn on waypoint 1 is the turn back to it, not to a heading
     elif not on_w1.ok and "None" in (on_w1.error or ""):
         # the probe gives a pose, so a None the code trips over is a waypoint's heading
         found["heading_demanded"] = (f"given waypoints whose heading is None (pass through points): "
@@ -776,9 +775,9 @@ def _pinned_against(run) -> str | None:
 
 def _skipped(run) -> str | None:
     """A waypoint the robot passed no closer than 10 cm, though after the waypoint before it (or
-    from the start) the robot went on: at least 25 cm closer to a later waypoint, and nearer to that one than it ever
-    came to the skipped one. (Closer by distance alone is no evidence: a robot that stays on a
-    waypoint is often nearer some later one of a winding path than the next.)"""
+    from the start) it went on: at least 25 cm closer to a later waypoint, and nearer to that one
+    than it ever came to the skipped one. (Nearer by distance alone is no evidence: a robot that
+    stays on a waypoint is often nearer some later one of a winding path than the next.)"""
     if not run.waypoints or len(run.waypoints) < 3:
         return None
     distances = [_distance_to(run, w.x, w.y) for w in run.waypoints]
