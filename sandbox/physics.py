@@ -13,6 +13,7 @@ body. Motors follow the commanded wheel speeds within the speed and acceleration
 from __future__ import annotations
 
 import math
+import functools
 from dataclasses import dataclass
 
 import pymunk
@@ -179,6 +180,12 @@ class PhysicsWorld:
         # The hot loop calls Chipmunk through pymunk's own cffi handles: the Python property
         # wrappers cost more than the physics step itself. pymunk is pinned to 7.x for this.
         get_angle, set_velocity, space_step = _lib.cpBodyGetAngle, _lib.cpBodySetVelocity, self.space.step
+        space = self.space
+        if ("step" not in vars(space) and not (space._bodies_to_check or space._add_later or space._remove_later
+                                                or space._post_step_callbacks)):
+            # pymunk's own step with nothing for it to check, add, remove or call back afterwards:
+            # Chipmunk's step itself (our contact callbacks only record, they change nothing in the space)
+            space_step = functools.partial(_lib.cpSpaceStep, space._space)
         chassis = self.chassis._body
         patch_l, patch_r = (p._body for p in self.floor_patches)
         for _ in range(count):
