@@ -156,3 +156,16 @@ def test_the_import_is_held_to_cpu_time(tmp_path, body, ok):
         else:
             assert imp.kind == "timeout"
             assert imp.error == "slow_import.py did not finish importing within 0.4 s of CPU time"
+
+
+def test_several_course_sets_step_together_as_they_run_alone():
+    from sandbox.labs import run_course_sets
+
+    spec = load_lab(4)
+    sets = [spec.course_set(name) for name in spec.course_sets]  # waypoint and open-loop sets alike
+    solution = CORPUS / "lab4_never_switches.py"
+    together = run_course_sets(spec, sets, InProcessSubmission(solution))
+    for course_set, runs in zip(sets, together):
+        alone = [run_course(spec, course_set, course, InProcessSubmission(solution), strict=False)
+                 for course in course_set.runs]
+        _same_runs(runs, alone)

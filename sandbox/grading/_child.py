@@ -24,7 +24,6 @@ import struct
 import random
 import resource
 import signal
-import time
 import traceback
 import importlib.util
 
@@ -91,8 +90,6 @@ _write = os.write
 _read = os.read
 _exit = os._exit
 _getpid = os.getpid
-_process_time = time.process_time
-_monotonic = time.monotonic
 _setitimer = signal.setitimer
 _ITIMER_PROF = signal.ITIMER_PROF
 
@@ -870,11 +867,9 @@ class _Runner:
         for handle, name, args in req.get("calls", []):
             if limit > 0:
                 _setitimer(_ITIMER_PROF, limit)
-            t0 = _process_time()
             reply = self.op_method({"handle": handle, "name": name, "args": args})
             if limit > 0:
                 _setitimer(_ITIMER_PROF, 0)
-            reply["cpu"] = _process_time() - t0
             replies.append(reply)
             if reply.get("status") == "exit":
                 break

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..labs import (InProcessSubmission, Lab, LabError, LabRun, fit_lab, load_lab, run_courses, submission_for,
+from ..labs import (InProcessSubmission, Lab, LabError, LabRun, fit_lab, load_lab, run_course_sets, submission_for,
                     with_hidden)
 from . import obstacles, paths
 from .closed_loop import closed_loop_test, judged_test
@@ -67,14 +67,16 @@ def run_checks(lab: Lab | int | str, submission, include_hidden: bool = False,
         return LabReport(lab, filename, results, load_error, skipped)
 
     cache: dict[str, list[LabRun]] = {}
+    names = list(dict.fromkeys(spec.courses for spec in specs if spec.check != "function"))
 
     def runs_of(name: str) -> list[LabRun]:
-        if name not in cache:
-            cache[name] = run_courses(lab, lab.course_set(name), submission)
+        if not cache:  # every closed-loop test's runs at once: one lockstep for all of them
+            cache.update(zip(names, run_course_sets(lab, [lab.course_set(n) for n in names], submission)))
         return cache[name]
 
     # in the spec's order (a submission that hangs is stopped where it first hangs): the function
-    # tests, and every closed-loop test's runs; then the diagnosis, which reads all the runs
+    # tests, and at the first closed-loop test the runs of all of them; then the diagnosis, which
+    # reads all the runs
     done: dict[int, TestResult] = {}
     for k, spec in enumerate(specs):
         if spec.check == "function":

@@ -31,7 +31,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from .runs import (PLAYBACK_HZ, LabRun, TickInfo, course_for_world, planned_waypoints, run_course, run_courses, run_lab,
+from .runs import (PLAYBACK_HZ, LabRun, TickInfo, course_for_world, planned_waypoints, run_course, run_course_sets,
+                   run_courses, run_lab,
                    run_lab_course)
 from .hidden import with_hidden
 from .spec import (CHECK_KINDS, CLOSED_LOOP_KINDS, COURSE_KINDS, LABS_DIR, ODOMETRY_INPUTS, Course, CourseSet, Lab,
@@ -44,7 +45,7 @@ __all__ = [
     "CHECK_KINDS", "CLOSED_LOOP_KINDS", "COURSE_KINDS", "LABS_DIR", "ODOMETRY_INPUTS", "PLAYBACK_HZ", "Course",
     "CourseSet", "InProcessSubmission", "Lab", "LabError", "LabRun", "SpecError", "fit_lab", "fit_world", "StudentController", "TestSpec", "TickInfo", "check_command",
     "check_lab", "check_pose", "course_for_world", "lab_directory", "lab_folders", "list_labs", "load_lab", "load_solution",
-    "parse_lab", "planned_waypoints", "reference_solution", "robot_dict", "run_course", "run_courses", "run_lab", "run_lab_course",
+    "parse_lab", "planned_waypoints", "reference_solution", "robot_dict", "run_course", "run_course_sets", "run_courses", "run_lab", "run_lab_course",
     "submission_for", "with_hidden",
 ]
 

@@ -28,9 +28,8 @@ from .spec import Course, CourseSet, Lab, LabError, SpecError, fit_lab, fit_worl
 from .student import (StudentController, call_failure, call_methods, check_pose, missing_message, robot_dict,
                       submission_for)
 
-__all__ = ["PLAYBACK_HZ", "LabRun", "TickInfo", "course_for_world", "planned_waypoints", "run_course", "run_courses",
-           "run_lab",
-           "run_lab_course"]
+__all__ = ["PLAYBACK_HZ", "LabRun", "TickInfo", "course_for_world", "planned_waypoints", "run_course", "run_course_sets",
+           "run_courses", "run_lab", "run_lab_course"]
 
 PLAYBACK_HZ = 200  # [Hz] three-command playback rate (durations are rounded to 5 ms)
 LOCKSTEP_KINDS = ("controller", "waypoints", "obstacles")  # course kinds whose runs step together
@@ -327,50 +326,61 @@ def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission
     return run.finish()
 
 
-def _lockstep(lab: Lab, course_set: CourseSet, submission, seed: int) -> list[LabRun]:
-    """Every closed-loop run of a course set driven together: each control tick, one exchange
+def _lockstep(lab: Lab, course_sets: Sequence[CourseSet], submission, seed: int | None) -> list[list[LabRun]]:
+    """Every closed-loop run of the course sets driven together: each control tick, one exchange
     with the submission steps every run still going. The runs are independent simulations, so
     each trajectory is what the run would give alone (the student's objects share only their
     module, as they do run after run)."""
-    done: dict[int, LabRun] = {}
-    going: dict[int, _ClosedLoop] = {}
-    for k, course in enumerate(course_set.runs):
-        try:
-            going[k] = _closed_loop_start(lab, course, course_set, submission, seed, None)
-        except SpecError:
-            raise  # the course's fault (no path to plan): never charged to the student as a failed run
-        except LabError as exc:
-            done[k] = LabRun(course, course_set, None, str(exc))
-        else:
-            if going[k].live.finished:
-                done[k] = going.pop(k).finish()
+    done: dict[tuple[int, int], LabRun] = {}
+    going: dict[tuple[int, int], _ClosedLoop] = {}
+    for s, course_set in enumerate(course_sets):
+        for k, course in enumerate(course_set.runs):
+            key = (s, k)
+            try:
+                going[key] = _closed_loop_start(lab, course, course_set, submission,
+                                                course_set.seed if seed is None else seed, None)
+            except SpecError:
+                raise  # the course's fault (no path to plan): never charged to the student as a failed run
+            except LabError as exc:
+                done[key] = LabRun(course, course_set, None, str(exc))
+            else:
+                if going[key].live.finished:
+                    done[key] = going.pop(key).finish()
     while going:
         order = list(going)
         calls = [run.controller.calls(run.live.observation) for run in going.values()]
         results = call_methods(submission, [call for run_calls in calls for call in run_calls])
         at = 0
-        for k, run_calls in zip(order, calls):
-            run, mine = going[k], results[at:at + len(run_calls)]
+        for key, run_calls in zip(order, calls):
+            run, mine = going[key], results[at:at + len(run_calls)]
             at += len(run_calls)
             try:
                 run.live.advance(run.controller.accept(run.live.observation, mine))
             except LabError as exc:
-                done[k] = LabRun(run.course, course_set, None, str(exc))
-                del going[k]
+                done[key] = LabRun(run.course, run.course_set, None, str(exc))
+                del going[key]
                 continue
             if run.live.finished:
-                done[k] = going.pop(k).finish()
-    return [done[k] for k in range(len(course_set.runs))]
+                done[key] = going.pop(key).finish()
+    return [[done[s, k] for k in range(len(course_set.runs))] for s, course_set in enumerate(course_sets)]
 
 
 def run_courses(lab: Lab | int | str, course_set: CourseSet, submission, seed: int | None = None) -> list[LabRun]:
     """Every run of a course set with a submission, as :func:`run_course` with ``strict=False``
     gives them one by one; closed-loop runs are driven in lockstep (:func:`_lockstep`)."""
+    return run_course_sets(lab, [course_set], submission, seed)[0]
+
+
+def run_course_sets(lab: Lab | int | str, course_sets: Sequence[CourseSet], submission,
+                    seed: int | None = None) -> list[list[LabRun]]:
+    """:func:`run_courses` for several course sets: the closed-loop runs of all of them in one
+    lockstep, the others one by one (each set's own seed unless ``seed`` is given)."""
     lab = load_lab(lab)
-    if course_set.kind not in LOCKSTEP_KINDS:
-        return [run_course(lab, course_set, course, submission, seed, strict=False) for course in course_set.runs]
-    submission = submission_for(lab, submission, capture_output=False, strict=True)
-    return _lockstep(lab, course_set, submission, course_set.seed if seed is None else seed)
+    together = [cs for cs in course_sets if cs.kind in LOCKSTEP_KINDS]
+    stepped = iter(_lockstep(lab, together, submission_for(lab, submission, capture_output=False, strict=True),
+                             seed) if together else [])
+    return [next(stepped) if cs.kind in LOCKSTEP_KINDS else
+            [run_course(lab, cs, course, submission, seed, strict=False) for course in cs.runs] for cs in course_sets]
 
 
 _shortest_cache: dict[World, float] = {}
