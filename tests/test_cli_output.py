@@ -178,6 +178,24 @@ def test_a_file_that_does_not_load_is_explained_once_not_under_every_test():
     assert [line.split()[:2] for line in text.splitlines() if "/ 10" in line] == [["FAIL", n] for n in "abc"]
 
 
+def test_a_hint_or_picture_shared_by_several_tests_is_printed_once():
+    from sandbox.grading.report import text_report
+
+    def failed(name, hint, figures):
+        return {"name": name, "score": 0.0, "max_score": 10, "passed": False, "feedback": f"{name} failed",
+                "hint": hint, "figures": figures, "viewers": [f.replace(".png", ".html") for f in figures]}
+
+    long_hint = "η has its sign flipped (η = θ_r − θ_g) — " + "evidence " * 20
+    tests = [failed("reach", long_hint, ["f/poses-0.png"]), failed("limit", long_hint, ["f/poses-0.png"]),
+             failed("random", "another hint", ["f/random-0.png"])]
+    text = text_report({"lab": 3, "title": "Feedback", "submission": "ada", "tests": tests, "score": 0,
+                        "max_score": 30})
+    assert text.count("η has its sign flipped") == 1 and "hint: as under reach" in text
+    assert text.count("f/poses-0.png") == 1 and text.count("f/poses-0.html") == 1
+    assert "figure and viewer: the same run as under reach" in text
+    assert "hint: another hint" in text and "figure: f/random-0.png" in text and "viewer: f/random-0.html" in text
+
+
 def test_report_files_follow_the_umask(tmp_path):
     from sandbox.grading.report import write_atomic
 

@@ -77,6 +77,7 @@ def text_report(record: dict, verbose: bool = False) -> str:
     lines += [f"  {line}" for line in _header_notes(record, verbose)]
     tests = record.get("tests", [])
     width = max([len(t["name"]) for t in tests] + [10])
+    said: dict[str, str] = {}  # a hint or picture already printed → the test it is under
     for t in tests:
         mark = "PASS" if t["passed"] else "FAIL"
         hidden = " (hidden)" if t.get("hidden") else ""
@@ -86,11 +87,15 @@ def text_report(record: dict, verbose: bool = False) -> str:
         for line in (t.get("feedback") or "").splitlines():
             lines.append(f"        {line}")
         if t.get("hint") and not t["passed"]:
-            lines.append(f"        hint: {t['hint']}")
-        for figure in t.get("figures", []):
-            lines.append(f"        figure: {figure}")
-        for page in t.get("viewers", []):
-            lines.append(f"        viewer: {page}")
+            earlier = said.setdefault(t["hint"], t["name"])
+            lines.append(f"        hint: {t['hint']}" if earlier == t["name"] else f"        hint: as under {earlier}")
+        pictures = [("figure", f) for f in t.get("figures", [])] + [("viewer", v) for v in t.get("viewers", [])]
+        shown = [(kind, path) for kind, path in pictures if said.setdefault(path, t["name"]) == t["name"]]
+        lines += [f"        {kind}: {path}" for kind, path in shown]
+        repeated = [(kind, path) for kind, path in pictures if (kind, path) not in shown]
+        if repeated:
+            kinds = " and ".join(sorted({kind for kind, _ in repeated}))
+            lines.append(f"        {kinds}: the same run as under {said[repeated[0][1]]}")
         for note in t.get("figure_notes", []):
             lines.append(f"        figure: {note}")
     lines.append(f"  score {record['score']:g} / {record['max_score']:g}")
