@@ -169,3 +169,43 @@ def test_several_course_sets_step_together_as_they_run_alone():
         alone = [run_course(spec, course_set, course, InProcessSubmission(solution), strict=False)
                  for course in course_set.runs]
         _same_runs(runs, alone)
+
+
+def _hanging_on(tmp_path, goal_xs):
+    """The lab-3 reference, but its step loops forever after 1 s on the courses whose goal x is in
+    ``goal_xs``."""
+    source = (ROOT / "labs" / "lab3_feedback" / "solution.py").read_text()
+    hang = (f"        if obs['t'] > 1.0 and any(abs(self.goal[0] - x) < 1e-9 for x in {list(goal_xs)!r}):\n"
+            "            while True:\n                pass\n")
+    marker = "    def step(self, obs):\n"
+    assert marker in source
+    path = tmp_path / "hangs.py"
+    path.write_text(source.replace(marker, marker + hang, 1))
+    return path
+
+
+def test_a_step_that_hangs_on_one_course_costs_that_run_alone(tmp_path):
+    spec = load_lab(3)
+    course_set = spec.course_set("poses")
+    hangs = _hanging_on(tmp_path, [0.7])  # the "goal behind" run
+    limits = replace(LIMITS, call_wall_s=0.3)
+    with IsolatedSubmission(hangs, limits, MODE) as student:
+        runs = run_courses(spec, course_set, student)
+    reference = [run_course(spec, course_set, course, None, strict=False) for course in course_set.runs]
+    culprit = next(k for k, course in enumerate(course_set.runs) if course.goal.x == 0.7)
+    assert runs[culprit].result is None
+    assert runs[culprit].error == "Controller.step did not return within 0.3 s of CPU time (at t = 1.05 s)"
+    _same_runs([r for k, r in enumerate(runs) if k != culprit],
+               [r for k, r in enumerate(reference) if k != culprit])  # driven again in a fresh process
+
+
+def test_a_second_hang_ends_the_runs_still_going(tmp_path):
+    spec = load_lab(3)
+    course_set = spec.course_set("poses")
+    xs = [course.goal.x for course in course_set.runs[:2]]
+    with IsolatedSubmission(_hanging_on(tmp_path, xs), replace(LIMITS, call_wall_s=0.3), MODE) as student:
+        runs = run_courses(spec, course_set, student)
+    errors = [run.error or "" for run in runs]
+    assert sum("did not return within 0.3 s of CPU time (at t = 1.05 s)" in e for e in errors) == 2
+    ended = [e for e in errors if e.startswith("not run to the end: the student's process was stopped (")]
+    assert len(ended) == len(runs) - 2 and all(run.result is None for run in runs)

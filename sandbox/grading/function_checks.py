@@ -227,7 +227,9 @@ def text_hint(text: str, signature: str) -> str:
         return f"check the arguments: the contract is {signature}"
     if "returned" in text and "expected" in text:
         return "return plain numbers in the shape the README gives"
-    return "fix the error above first; the rest of the checks depend on it"
+    if "did not return within" in text:
+        return "look for a loop that never ends on this input; each call must return within a few milliseconds"
+    return "fix the error above first: a run that fails with it cannot be judged"
 
 
 def _helper_call(submission, own: str) -> HelperCall:

@@ -342,6 +342,16 @@ class IsolatedSubmission(ChildProcess):
         if handle.ok and handle.id is not None:
             self._dropped.add((handle.generation, handle.id))
 
+    def relaunch(self) -> CallResult:
+        """Start a fresh process (and import the submission again) after it was stopped; the
+        objects made before are gone. The import's result; not ok when there is nothing to restart."""
+        if self._closed or self._proc is not None or self._import_result is None or not self._import_result.ok:
+            return CallResult(False, None, "the submission cannot be restarted", "crashed", None, "", "restart")
+        self._restarts += 1
+        self._generation += 1
+        self._stopped = None
+        return self._relaunch()
+
     def call_methods(self, calls: Sequence[tuple[ObjectHandle, str, Sequence[Any]]]) -> list[CallResult]:
         """Several method calls in one round trip: ``calls`` are (handle, method name, args).
 
@@ -450,10 +460,7 @@ class IsolatedSubmission(ChildProcess):
                 s = self._stopped
                 return None, CallResult(False, None, f"the submission was stopped earlier: {s.error}",
                                         s.kind, None, "", label), ""
-            self._restarts += 1
-            self._generation += 1
-            self._stopped = None
-            r = self._relaunch()
+            r = self.relaunch()
             if not r.ok:
                 return None, replace(r, label=label, error=f"restarting the submission failed: {r.error}"), ""
             if handle is not None:

@@ -326,42 +326,74 @@ def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission
     return run.finish()
 
 
+#: Kinds of a failed call after which the student's process was stopped (its objects are gone).
+_STOPPING = ("timeout", "crashed", "memory", "output_limit")
+
+
 def _lockstep(lab: Lab, course_sets: Sequence[CourseSet], submission, seed: int | None) -> list[list[LabRun]]:
     """Every closed-loop run of the course sets driven together: each control tick, one exchange
     with the submission steps every run still going. The runs are independent simulations, so
     each trajectory is what the run would give alone (the student's objects share only their
-    module, as they do run after run)."""
+    module, as they do run after run).
+
+    A step that stops the student's process (it hangs, crashes, exits) fails its own run; the
+    process is started afresh once and the other runs still going are driven again from their
+    start, so one course that hangs costs that run alone. A second stop ends them all."""
     done: dict[tuple[int, int], LabRun] = {}
     going: dict[tuple[int, int], _ClosedLoop] = {}
-    for s, course_set in enumerate(course_sets):
-        for k, course in enumerate(course_set.runs):
-            key = (s, k)
-            try:
-                going[key] = _closed_loop_start(lab, course, course_set, submission,
-                                                course_set.seed if seed is None else seed, None)
-            except SpecError:
-                raise  # the course's fault (no path to plan): never charged to the student as a failed run
-            except LabError as exc:
-                done[key] = LabRun(course, course_set, None, str(exc))
-            else:
-                if going[key].live.finished:
-                    done[key] = going.pop(key).finish()
+    runs = {(s, k): (course_set, course) for s, course_set in enumerate(course_sets)
+            for k, course in enumerate(course_set.runs)}
+
+    def start(key) -> None:
+        course_set, course = runs[key]
+        try:
+            going[key] = _closed_loop_start(lab, course, course_set, submission,
+                                            course_set.seed if seed is None else seed, None)
+        except SpecError:
+            raise  # the course's fault (no path to plan): never charged to the student as a failed run
+        except LabError as exc:
+            done[key] = LabRun(course, course_set, None, str(exc))
+        else:
+            if going[key].live.finished:
+                done[key] = going.pop(key).finish()
+
+    for key in runs:
+        start(key)
+    restarted = False
     while going:
         order = list(going)
         calls = [run.controller.calls(run.live.observation) for run in going.values()]
         results = call_methods(submission, [call for run_calls in calls for call in run_calls])
+        stopped = getattr(submission, "alive", True) is False
+        culprit = next((i for i, r in enumerate(results) if not r.ok and r.kind in _STOPPING), None) if stopped else None
         at = 0
         for key, run_calls in zip(order, calls):
             run, mine = going[key], results[at:at + len(run_calls)]
-            at += len(run_calls)
+            first, at = at, at + len(run_calls)
+            if stopped and not (culprit is not None and first <= culprit < at):
+                continue  # its object died with the process: below
             try:
                 run.live.advance(run.controller.accept(run.live.observation, mine))
             except LabError as exc:
-                done[key] = LabRun(run.course, run.course_set, None, str(exc))
+                why = f"{exc} (at t = {run.live.sim.time:.2f} s)" if stopped else str(exc)
+                done[key] = LabRun(run.course, run.course_set, None, why)
                 del going[key]
                 continue
             if run.live.finished:
                 done[key] = going.pop(key).finish()
+        if not stopped:
+            continue
+        cause = results[culprit].error if culprit is not None else "the student's process was stopped"
+        relaunch = getattr(submission, "relaunch", None)
+        again = not restarted and relaunch is not None and relaunch().ok
+        restarted = True
+        for key in list(going):
+            run = going.pop(key)
+            if again:
+                start(key)  # from its start, in the fresh process
+            else:
+                done[key] = LabRun(run.course, run.course_set, None,
+                                   f"not run to the end: the student's process was stopped ({cause})")
     return [[done[s, k] for k in range(len(course_set.runs))] for s, course_set in enumerate(course_sets)]
 
 
