@@ -165,6 +165,19 @@ def test_a_report_has_one_short_isolation_line():
     assert line.strip() == "isolation: bubblewrap 0.8.0" and detail in text_report(record, verbose=True)
 
 
+@pytest.mark.parametrize("flags", [["--json", "{blocked}/r.json"], ["--figures", "{blocked}/figs"],
+                                   ["--gradescope", "--out", "{blocked}/results.json"]])
+def test_results_that_could_not_be_written_are_refused_before_grading(tmp_path, capsys, flags):
+    blocked = tmp_path / "a-file"
+    blocked.write_text("not a folder\n")
+    argv = ["grade", "3", str(ROOT / "tests" / "mistakes" / "syntax_error.py")] + [f.format(blocked=blocked)
+                                                                                 for f in flags]
+    status, out, err = run(argv, capsys)
+    assert status == 2 and out == "" and err.count("\n") == 1, (out, err)
+    flag = "--gradescope" if "--gradescope" in flags else flags[0]
+    assert err.startswith(f"sandbox grade: {flag} {blocked}") and "expected a folder the results can be written to" in err
+
+
 def test_a_file_that_does_not_load_is_explained_once_not_under_every_test():
     from sandbox.grading.report import text_report
 

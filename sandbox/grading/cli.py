@@ -8,6 +8,7 @@ not run (a bad option, a missing file); 3 the instructor's side is at fault (a b
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 from pathlib import Path
 
@@ -95,6 +96,13 @@ def cmd_grade(args: argparse.Namespace) -> int:
     if args.out and not args.gradescope:
         raise GradingError(f"--out {args.out}: expected only with --gradescope (the JSON report has --json)")
     gradescope_out = gradescope_results_path(args.out) if args.gradescope else None
+    # where the results go must take them before the grading starts, not after it
+    outputs = [("--json", args.json and Path(args.json).parent), ("--gradescope", gradescope_out and Path(gradescope_out).parent)]
+    if policy != "none" and args.figures:
+        outputs.append(("--figures", Path(args.figures)))
+    for flag, folder in outputs:
+        if folder:
+            writable_folder(flag, folder)
     try:
         report, record = grade_report(args.lab, args.submission, hidden_dir=args.hidden, isolation=args.isolation,
                                       robot=args.robot, trusted=args.trusted_code)
@@ -113,6 +121,20 @@ def cmd_grade(args: argparse.Namespace) -> int:
         print(f"Gradescope results: {write_json(gradescope_out, gradescope_results(record, elapsed))}")
     draw_figures(figures, args.videos)  # after the report: the grade does not wait for the pictures
     return EXIT_PASSED if record.get("passed") else EXIT_NOT_FULL_MARKS
+
+
+def writable_folder(flag: str, folder: Path) -> None:
+    """Make ``folder`` (and its parents) and check a file can be written there; GradingError naming
+    ``flag`` when not."""
+    from .grade import GradingError
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".sandbox-write-check-"):
+            pass
+    except OSError as exc:
+        raise GradingError(f"{flag} {folder}: expected a folder the results can be written to "
+                           f"({exc.strerror or exc})") from None
 
 
 def figure_policy(args: argparse.Namespace) -> str:

@@ -63,7 +63,7 @@ def _header_notes(record: dict, verbose: bool = False) -> list[str]:
         notes.append(f"isolation: {record['isolation'] if verbose else record['isolation'].split(' (')[0]}")
     if record.get("load_error"):
         notes.append(f"cannot load the submission: {record['load_error']}")
-        notes.append("fix this first: the file must import without errors (no test could run)")
+        notes.append("fix this first: no test could run")
     if record.get("error"):
         notes.append(f"grading failed: {record['error']}")
     return notes
@@ -99,7 +99,7 @@ def text_report(record: dict, verbose: bool = False) -> str:
         for note in t.get("figure_notes", []):
             lines.append(f"        figure: {note}")
     lines.append(f"  score {record['score']:g} / {record['max_score']:g}")
-    return "\n".join(lines)
+    return "\n".join(line.rstrip() for line in lines)
 
 
 def gradescope_results(record: dict, execution_time: float) -> dict:
