@@ -179,6 +179,11 @@ class LiveRun:
             return
         self.finished = self.ticks_left <= 0
 
+    def failed(self, why: str) -> RunResult:
+        """The run as far as it got when the controller failed (``why``), for its pictures."""
+        self.outcome, self.finished, self.why = "code failed", True, why
+        return self.result()
+
     def result(self) -> RunResult:
         """How the run ended (call once it is finished)."""
         sim, watch, goal, outcome = self.sim, self.watch, self.goal, self.outcome
@@ -199,6 +204,7 @@ class LiveRun:
             "stuck": f"gave up at {elapsed:.2f} s: no progress (stuck)",
             "stopped": f"stopped at {elapsed:.2f} s outside the goal tolerance",
             "stalled": f"{stalled}; the run was ended at {elapsed:.2f} s",
+            "code failed": f"the student's code failed at {elapsed:.2f} s: {getattr(self, 'why', '')}",
         }
         message = (f"{texts[outcome]}; final error ρ = {rho * 1000:.1f} mm, η = {eta:+.3f} rad, "
                    f"{trajectory.collision_count} collision(s)")

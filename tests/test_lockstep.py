@@ -209,3 +209,20 @@ def test_a_second_hang_ends_the_runs_still_going(tmp_path):
     assert sum("did not return within 0.3 s of CPU time (at t = 1.05 s)" in e for e in errors) == 2
     ended = [e for e in errors if e.startswith("not run to the end: the student's process was stopped (")]
     assert len(ended) == len(runs) - 2 and all(run.result is None for run in runs)
+
+
+def test_a_run_whose_step_raised_keeps_what_it_drove_for_its_figure(tmp_path):
+    """The report draws the worst failed run; one that stopped on an exception is drawn as far as
+    it got (the grade itself never reads that part)."""
+    source = (ROOT / "labs" / "lab3_feedback" / "solution.py").read_text()
+    marker = "    def step(self, obs):\n"
+    path = tmp_path / "raises.py"
+    path.write_text(source.replace(marker, marker + "        if obs['pose'][1] > 1.55:\n"
+                                   "            raise ValueError('no map up here')\n", 1))
+    spec = load_lab(3)
+    runs = run_courses(spec, spec.course_set("poses"), InProcessSubmission(path))
+    failed = [run for run in runs if run.error]
+    assert len(failed) == 1 and failed[0].result is None and "ValueError: no map up here" in failed[0].error
+    partial = failed[0].partial
+    assert partial.outcome == "code failed" and partial.trajectory.pose[-1][1] > 1.55
+    assert partial.trajectory.meta["outcome"] == "code failed"

@@ -137,11 +137,20 @@ class FigureJob:
     entries: list
 
 
+def _drawable(run):
+    """The run to draw: itself, or where the student's code failed, the run as far as it got
+    (None: nothing to draw)."""
+    if run.trajectory is not None:
+        return run
+    partial = getattr(run, "partial", None)
+    return None if partial is None else replace(run, result=partial)
+
+
 def _worst(test) -> list[int]:
     """Indices of a failed test's failed runs, worst first (least credit, then the first)."""
     verdicts = test.run_passed or (False,) * len(test.runs)
     credit = getattr(test, "run_credit", ()) or (0.0,) * len(test.runs)
-    failed = [i for i, (run, ok) in enumerate(zip(test.runs, verdicts)) if not ok and run.trajectory is not None]
+    failed = [i for i, (run, ok) in enumerate(zip(test.runs, verdicts)) if not ok and _drawable(run) is not None]
     return sorted(failed, key=lambda i: (credit[i], i))
 
 
@@ -163,7 +172,7 @@ def plan_figures(report, record: dict, folder: Path, policy: str = "worst", vide
             key = (run.course_set.name, i)  # a test's runs are its course set's, in order
             if key not in jobs:
                 # numbered from 0 by the run's place in its set, as the random runs' labels are ("empty #2")
-                jobs[key] = FigureJob(run, folder / f"{_safe_name(key[0])}-{key[1]}", [])
+                jobs[key] = FigureJob(_drawable(run), folder / f"{_safe_name(key[0])}-{key[1]}", [])
             jobs[key].entries.append(entry)
             stem = jobs[key].stem
             entry["figures"].append(str(stem.with_suffix(".png")))

@@ -78,6 +78,7 @@ class LabRun:
     gave_up_at: float | None = None  # obstacles: [s] when the student set gave_up (None: never)
     shortest: float = math.nan  # obstacles: [m] the shortest path for the footprint (inf: none)
     answers: Any = None  # map: the student's searches and smoothing (sandbox.labs.maps.MapAnswers)
+    partial: RunResult | None = None  # with ``error``: the run as far as it got, for its pictures only
 
     @property
     def trajectory(self):
@@ -376,7 +377,7 @@ def _lockstep(lab: Lab, course_sets: Sequence[CourseSet], submission, seed: int 
                 run.live.advance(run.controller.accept(run.live.observation, mine))
             except LabError as exc:
                 why = f"{exc} (at t = {run.live.sim.time:.2f} s)" if stopped else str(exc)
-                done[key] = LabRun(run.course, run.course_set, None, why)
+                done[key] = LabRun(run.course, run.course_set, None, why, partial=run.live.failed(why))
                 del going[key]
                 continue
             if run.live.finished:
