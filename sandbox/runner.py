@@ -146,6 +146,7 @@ class LiveRun:
         self.observation = sim.reset(seed)
         self.watch = _Watch(sim.true_pose, sim.robot.max_wheel_speed, self.pos_tol)
         self.outcome, self.settled_at = "timeout", None
+        self.why = ""  # what failed, when the controller did (see failed)
         self.ticks_left = round(self.time_limit * sim.control_hz)
         self.finished = self.ticks_left <= 0
 
@@ -204,7 +205,7 @@ class LiveRun:
             "stuck": f"gave up at {elapsed:.2f} s: no progress (stuck)",
             "stopped": f"stopped at {elapsed:.2f} s outside the goal tolerance",
             "stalled": f"{stalled}; the run was ended at {elapsed:.2f} s",
-            "code failed": f"the student's code failed at {elapsed:.2f} s: {getattr(self, 'why', '')}",
+            "code failed": f"the student's code failed at {elapsed:.2f} s: {self.why}",
         }
         message = (f"{texts[outcome]}; final error ρ = {rho * 1000:.1f} mm, η = {eta:+.3f} rad, "
                    f"{trajectory.collision_count} collision(s)")

@@ -23,7 +23,7 @@ from ..robots import PRESETS
 from .compare import (angle_diff, call_text, close, errors_reference, fmt, integrators, play_kinematic, pose_equal,
                       three_parse, ticks_motion, update_motion, vector_equal)
 from .mistakes import FOLLOW_ONS, MISTAKES, Cause, HelperCall, Mistake
-from .protocol import CallResult, describe_failure, is_not_implemented
+from .protocol import STOPPING_KINDS, CallResult, describe_failure, is_not_implemented
 from .results import TestResult
 
 __all__ = ["FUNCTION_CHECKS", "FunctionCheck", "failure_hint", "follow_on", "follow_ons", "function_test", "signature",
@@ -246,7 +246,7 @@ def _helper_call(submission, own: str) -> HelperCall:
             if name != own and name not in broken and submission.has(name):
                 result = submission.call(name, *args)
                 answers[key] = result.value if result.ok else None
-                if result.kind in ("timeout", "crashed", "memory", "output_limit"):
+                if result.kind in STOPPING_KINDS:
                     broken.add(name)
         return answers[key]
     return call

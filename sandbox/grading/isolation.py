@@ -389,8 +389,10 @@ class IsolatedSubmission(ChildProcess):
                 if failed is not None:
                     results[k] = replace(failed, label=label) if j == 0 else self._after_stop(label, failed)
                     continue
-                if j >= len(replies):  # not called: an earlier call exited
-                    results[k] = self._after_stop(label, results[index[j - 1]])
+                if j >= len(replies):  # fewer answers than calls, and none of them stopped it
+                    failed = results[k] = CallResult(False, None, f"{label}: the submission sent an unexpected reply",
+                                                     "bad_output", None, tail, label)
+                    self._stop(failed)
                     continue
                 sub = replies[j] if isinstance(replies[j], dict) else {}
                 r, stop = reply_result(sub, label, tail if j == 0 else "", name, False, handle.class_name, self._main,

@@ -41,6 +41,8 @@ from typing import Any, Callable, Protocol, runtime_checkable
 #: Every value of :attr:`CallResult.kind`.
 CALL_KINDS: tuple[str, ...] = ("ok", "missing", "exception", "timeout", "crashed", "bad_output", "memory",
                                "output_limit")
+#: The kinds of a failed call after which the submission's process was stopped (its objects are gone).
+STOPPING_KINDS: tuple[str, ...] = ("timeout", "crashed", "memory", "output_limit")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import numpy as np
 from .. import contracts
 from ..contracts import short_repr
 from ..geometry import Pose
-from ..grading.protocol import created
+from ..grading.protocol import STOPPING_KINDS, created
 from ..kinematics import pose_errors
 from ..runner import LiveRun, RunResult, goal_reached
 from ..sim import Simulation
@@ -327,10 +327,6 @@ def _closed_loop_run(lab: Lab, course: Course, course_set: CourseSet, submission
     return run.finish()
 
 
-#: Kinds of a failed call after which the student's process was stopped (its objects are gone).
-_STOPPING = ("timeout", "crashed", "memory", "output_limit")
-
-
 def _lockstep(lab: Lab, course_sets: Sequence[CourseSet], submission, seed: int | None) -> list[list[LabRun]]:
     """Every closed-loop run of the course sets driven together: each control tick, one exchange
     with the submission steps every run still going. The runs are independent simulations, so
@@ -366,7 +362,7 @@ def _lockstep(lab: Lab, course_sets: Sequence[CourseSet], submission, seed: int 
         calls = [run.controller.calls(run.live.observation) for run in going.values()]
         results = call_methods(submission, [call for run_calls in calls for call in run_calls])
         stopped = getattr(submission, "alive", True) is False
-        culprit = next((i for i, r in enumerate(results) if not r.ok and r.kind in _STOPPING), None) if stopped else None
+        culprit = next((i for i, r in enumerate(results) if not r.ok and r.kind in STOPPING_KINDS), None) if stopped else None
         at = 0
         for key, run_calls in zip(order, calls):
             run, mine = going[key], results[at:at + len(run_calls)]
